@@ -1,0 +1,39 @@
+// The GPU simulation: the storage buffers the step updates in place and the renderer reads, the
+// compute pipeline (collision switched by a specialization constant), and recording of a frame's
+// substeps with the barriers between them.
+#pragma once
+#include "scene.h"
+#include "strands.h"
+
+#include "../vk/pipeline.h"
+#include "../vk/resources.h"
+
+namespace hair {
+
+struct Simulation {
+  vk::Buffer positions;
+  vk::Buffer velocities;
+  vk::Buffer tangents;
+  vk::Buffer strands;
+  vk::Buffer restLengths;
+  VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
+  VkPipelineLayout layout = VK_NULL_HANDLE;
+  VkPipeline pipeline = VK_NULL_HANDLE;
+  uint32_t strandCount = 0;
+  uint32_t particleCount = 0;
+};
+
+Simulation createSimulation(const vk::Context& context, const StrandSet& set, bool collide);
+void destroySimulation(const vk::Context& context, Simulation& simulation);
+// Restores the initial state (positions, zero velocities, tangents along the strands).
+void resetSimulation(const vk::Context& context, const Simulation& simulation, const StrandSet& set);
+
+// Records the substeps of one frame. Orders them after earlier frames' simulation and drawing, and
+// makes the results visible to the renderer's vertex and geometry shaders.
+void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Simulation& simulation,
+                      const std::vector<StepInput>& steps);
+
+// Converts a step to the shader's push constants.
+gpu::StepParams stepParams(const StepInput& step, uint32_t strandCount);
+
+} // namespace hair

@@ -1,0 +1,51 @@
+// The Vulkan instance, the validation messenger and the device: one graphics+compute queue,
+// Vulkan 1.3 with synchronization2 and dynamic rendering, push descriptors, geometry shaders.
+// Device choice prefers a discrete GPU, accepts a CPU device (lavapipe), and obeys --device N.
+#pragma once
+#include <vulkan/vulkan.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace vk {
+
+struct ContextOptions {
+  bool validate = false;            // validation layer with synchronization validation
+  int deviceIndex = -1;             // -1: choose; else the index in vkEnumeratePhysicalDevices
+  std::vector<const char*> instanceExtensions; // e.g. what GLFW needs for a surface
+  bool swapchain = false;           // enable VK_KHR_swapchain on the device
+};
+
+struct Context {
+  VkInstance instance = VK_NULL_HANDLE;
+  VkDebugUtilsMessengerEXT messenger = VK_NULL_HANDLE;
+  VkPhysicalDevice physicalDevice = VK_NULL_HANDLE;
+  VkDevice device = VK_NULL_HANDLE;
+  VkQueue queue = VK_NULL_HANDLE;
+  uint32_t queueFamily = 0;
+  uint32_t timestampValidBits = 64;
+  VkCommandPool commandPool = VK_NULL_HANDLE; // for one-time and per-frame command buffers
+  VkPhysicalDeviceProperties properties = {};
+  VkPhysicalDeviceMemoryProperties memory = {};
+  std::string deviceName;
+  std::string driverName; // driver name and info, e.g. "llvmpipe (Mesa 22.3.6)"
+  VkSampleCountFlagBits maxColorDepthSamples = VK_SAMPLE_COUNT_1_BIT;
+  PFN_vkCmdPushDescriptorSetKHR cmdPushDescriptorSet = nullptr;
+};
+
+// Creates the instance (and messenger when validating). Returns false with a message on failure.
+bool createInstance(Context& context, const ContextOptions& options, std::string& error);
+// Picks and creates the device. `surface` may be VK_NULL_HANDLE; if set, the queue must present to it.
+bool createDevice(Context& context, const ContextOptions& options, VkSurfaceKHR surface, std::string& error);
+void destroyContext(Context& context);
+
+// Validation warnings and errors counted since the last reset (loader and info messages ignored).
+uint32_t validationMessageCount();
+void resetValidationMessageCount();
+
+// A one-time command buffer, submitted and waited for.
+VkCommandBuffer beginOneTimeCommands(const Context& context);
+void endOneTimeCommands(const Context& context, VkCommandBuffer commandBuffer);
+
+} // namespace vk

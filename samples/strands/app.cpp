@@ -1,0 +1,174 @@
+// Application set-up and the frame loop.
+#include "app.h"
+
+#include "vk/check.h"
+#include "vk/resources.h"
+
+namespace app {
+namespace {
+
+void createFrames(App& app) {
+  for (PerFrame& frame : app.frames) {
+    VkCommandBuffer buffers[2];
+    VkCommandBufferAllocateInfo allocateInfo = {VK_STRUCTURE_TYPE_COMMAND_BUFFER_ALLOCATE_INFO};
+    allocateInfo.commandPool = app.context.commandPool;
+    allocateInfo.level = VK_COMMAND_BUFFER_LEVEL_PRIMARY;
+    allocateInfo.commandBufferCount = 2;
+    VK_CHECK(vkAllocateCommandBuffers(app.context.device, &allocateInfo, buffers));
+    frame.simulate = buffers[0];
+    frame.render = buffers[1];
+    VkFenceCreateInfo fenceInfo = {VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
+    fenceInfo.flags = VK_FENCE_CREATE_SIGNALED_BIT;
+    VK_CHECK(vkCreateFence(app.context.device, &fenceInfo, nullptr, &frame.fence));
+    frame.timestamps = vk::createTimestampPool(app.context, 4);
+  }
+}
+
+void collectTimes(App& app, PerFrame& frame) {
+  if (!frame.pending) return;
+  std::vector<double> ms = vk::readTimestampsMs(app.context, frame.timestamps, 4);
+  FrameTimes times;
+  times.simulationMs = frame.simulated ? ms[1] - ms[0] : -1.0;
+  times.renderingMs = frame.rendered ? ms[3] - ms[2] : -1.0;
+  app.times.push_back(times);
+  frame.pending = false;
+}
+
+void beginCommands(VkCommandBuffer cmd) {
+  VK_CHECK(vkResetCommandBuffer(cmd, 0));
+  VkCommandBufferBeginInfo info = {VK_STRUCTURE_TYPE_COMMAND_BUFFER_BEGIN_INFO};
+  info.flags = VK_COMMAND_BUFFER_USAGE_ONE_TIME_SUBMIT_BIT;
+  VK_CHECK(vkBeginCommandBuffer(cmd, &info));
+}
+
+void submit(const App& app, VkCommandBuffer cmd, VkSemaphore wait, VkSemaphore signal, VkFence fence) {
+  VkCommandBufferSubmitInfo commandInfo = {VK_STRUCTURE_TYPE_COMMAND_BUFFER_SUBMIT_INFO};
+  commandInfo.commandBuffer = cmd;
+  VkSemaphoreSubmitInfo waitInfo = {VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO};
+  waitInfo.semaphore = wait;
+  waitInfo.stageMask = VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT;
+  VkSemaphoreSubmitInfo signalInfo = {VK_STRUCTURE_TYPE_SEMAPHORE_SUBMIT_INFO};
+  signalInfo.semaphore = signal;
+  signalInfo.stageMask = VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT;
+  VkSubmitInfo2 info = {VK_STRUCTURE_TYPE_SUBMIT_INFO_2};
+  info.waitSemaphoreInfoCount = wait ? 1 : 0;
+  info.pWaitSemaphoreInfos = &waitInfo;
+  info.signalSemaphoreInfoCount = signal ? 1 : 0;
+  info.pSignalSemaphoreInfos = &signalInfo;
+  info.commandBufferInfoCount = 1;
+  info.pCommandBufferInfos = &commandInfo;
+  VK_CHECK(vkQueueSubmit2(app.context.queue, 1, &info, fence));
+}
+
+// Copies the rendered image into the swapchain image and readies it for presentation.
+void recordPresentBlit(VkCommandBuffer cmd, const App& app, const FrameRequest& request) {
+  const vk::Image& source = app.renderer.target.resolved;
+  // The acquire semaphore wait covers the presentation engine's read; take the image for writing.
+  vk::imageBarrier(cmd, request.presentImage, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
+                   VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_NONE,
+                   VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+  VkImageBlit region = {};
+  region.srcSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+  region.srcOffsets[1] = {int32_t(source.extent.width), int32_t(source.extent.height), 1};
+  region.dstSubresource = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 0, 1};
+  region.dstOffsets[1] = {int32_t(request.presentExtent.width), int32_t(request.presentExtent.height), 1};
+  vkCmdBlitImage(cmd, source.image, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, request.presentImage,
+                 VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region, VK_FILTER_LINEAR);
+  // Presentation reads the image after the signal semaphore.
+  vk::imageBarrier(cmd, request.presentImage, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
+                   VK_IMAGE_LAYOUT_PRESENT_SRC_KHR, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT,
+                   VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_NONE);
+}
+
+} // namespace
+
+bool createApp(App& app, const AppOptions& options, std::string& error) {
+  app.scene = options.scene;
+  if (!vk::createInstance(app.context, options.context, error)) return false;
+  VkSurfaceKHR surface = options.createSurface ? options.createSurface(app.context.instance) : VK_NULL_HANDLE;
+  if (options.createSurface && !surface) {
+    error = "cannot create a window surface";
+    return false;
+  }
+  app.surface = surface;
+  if (!vk::createDevice(app.context, options.context, surface, error)) return false;
+  app.strands = hair::growSphereCap(app.scene.emitter, app.scene.head, hair::headTransform(app.scene, 0.0));
+  app.simulation = hair::createSimulation(app.context, app.strands, app.scene.head.collide);
+  app.renderer = hair::createRenderer(app.context, app.strands, app.scene, app.scene.width, app.scene.height);
+  createFrames(app);
+  return true;
+}
+
+void destroyApp(App& app) {
+  if (app.context.device) {
+    VK_CHECK(vkDeviceWaitIdle(app.context.device));
+    for (PerFrame& frame : app.frames) {
+      vkDestroyFence(app.context.device, frame.fence, nullptr);
+      if (frame.timestamps.pool) vk::destroyTimestampPool(app.context, frame.timestamps);
+    }
+    if (app.renderer.layout) hair::destroyRenderer(app.context, app.renderer);
+    if (app.simulation.layout) hair::destroySimulation(app.context, app.simulation);
+  }
+  if (app.surface) vkDestroySurfaceKHR(app.context.instance, app.surface, nullptr);
+  vk::destroyContext(app.context);
+}
+
+PerFrame& nextFrame(App& app) {
+  PerFrame& frame = app.frames[app.frameCount % kFramesInFlight];
+  VK_CHECK(vkWaitForFences(app.context.device, 1, &frame.fence, VK_TRUE, UINT64_MAX));
+  collectTimes(app, frame);
+  return frame;
+}
+
+void submitFrame(App& app, PerFrame& frame, const FrameRequest& request) {
+  VK_CHECK(vkResetFences(app.context.device, 1, &frame.fence));
+  beginCommands(frame.simulate);
+  vk::resetTimestamps(frame.simulate, frame.timestamps);
+  vk::writeTimestamp(frame.simulate, frame.timestamps, 0, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT);
+  if (request.simulate) {
+    hair::recordSimulation(frame.simulate, app.context, app.simulation,
+                           hair::frameSteps(app.scene, app.headFrames, request.moveHead));
+    ++app.simulatedFrames;
+    if (request.moveHead) ++app.headFrames;
+  }
+  vk::writeTimestamp(frame.simulate, frame.timestamps, 1, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT);
+  VK_CHECK(vkEndCommandBuffer(frame.simulate));
+  submit(app, frame.simulate, VK_NULL_HANDLE, VK_NULL_HANDLE, VK_NULL_HANDLE);
+
+  beginCommands(frame.render);
+  vk::writeTimestamp(frame.render, frame.timestamps, 2, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT);
+  if (request.render) {
+    const hair::Camera& camera = request.camera ? *request.camera : app.scene.camera;
+    glm::dmat4 head = hair::headTransform(app.scene, double(app.headFrames) * app.scene.solver.frameSeconds);
+    hair::recordRender(frame.render, app.context, app.renderer, app.simulation, app.scene,
+                       sceneView(app, camera), head);
+  }
+  vk::writeTimestamp(frame.render, frame.timestamps, 3, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT);
+  if (request.presentImage) recordPresentBlit(frame.render, app, request);
+  VK_CHECK(vkEndCommandBuffer(frame.render));
+  submit(app, frame.render, request.waitSemaphore, request.signalSemaphore, frame.fence);
+  frame.pending = true;
+  frame.simulated = request.simulate;
+  frame.rendered = request.render;
+  ++app.frameCount;
+}
+
+void finishFrames(App& app) {
+  for (uint32_t i = 0; i < kFramesInFlight; ++i) { // oldest first, so times stay in order
+    PerFrame& frame = app.frames[(app.frameCount + i) % kFramesInFlight];
+    VK_CHECK(vkWaitForFences(app.context.device, 1, &frame.fence, VK_TRUE, UINT64_MAX));
+    collectTimes(app, frame);
+  }
+}
+
+void resetApp(App& app) {
+  VK_CHECK(vkDeviceWaitIdle(app.context.device));
+  app.headFrames = 0;
+  hair::resetSimulation(app.context, app.simulation, app.strands);
+}
+
+hair::View sceneView(const App& app, const hair::Camera& camera) {
+  return {camera.eye, hair::viewProjection(camera, app.scene.width, app.scene.height)};
+}
+
+} // namespace app

@@ -1,0 +1,83 @@
+// The application that wires the Vulkan layer to the hair layer: one device, one strand set, its
+// simulation and renderer, and the frame loop. Each frame is two submissions (simulation, then
+// rendering) with their own timestamps, since lavapipe misreads a timestamp in a command buffer
+// that also renders. Two frames are in flight; each frame's timings are read after its fence.
+#pragma once
+#include "hair/renderer.h"
+#include "hair/scene.h"
+#include "hair/simulation.h"
+#include "hair/strands.h"
+#include "vk/context.h"
+#include "vk/timestamps.h"
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace app {
+
+constexpr uint32_t kFramesInFlight = 2;
+
+struct PerFrame {
+  VkCommandBuffer simulate = VK_NULL_HANDLE;
+  VkCommandBuffer render = VK_NULL_HANDLE;
+  VkFence fence = VK_NULL_HANDLE;
+  vk::TimestampPool timestamps; // 0-1 simulation, 2-3 rendering
+  bool pending = false;          // submitted, timings not read yet
+  bool simulated = false;
+  bool rendered = false;
+};
+
+struct FrameTimes {
+  double simulationMs = 0.0; // negative when the frame did not simulate
+  double renderingMs = 0.0;  // negative when the frame did not render
+};
+
+struct App {
+  vk::Context context;
+  VkSurfaceKHR surface = VK_NULL_HANDLE; // view only
+  hair::Scene scene;
+  hair::StrandSet strands;
+  hair::Simulation simulation;
+  hair::StrandRenderer renderer;
+  PerFrame frames[kFramesInFlight];
+  uint64_t frameCount = 0;     // frames submitted
+  uint64_t simulatedFrames = 0;
+  uint64_t headFrames = 0;     // frames the head animation has advanced
+  std::vector<FrameTimes> times; // one per finished frame, in order
+};
+
+struct AppOptions {
+  vk::ContextOptions context;
+  hair::Scene scene;
+  // Creates the window surface once the instance exists (view only).
+  std::function<VkSurfaceKHR(VkInstance)> createSurface;
+};
+
+bool createApp(App& app, const AppOptions& options, std::string& error);
+void destroyApp(App& app);
+
+// What one frame does. `present` images are given by the view: the rendered image is blitted there.
+struct FrameRequest {
+  bool simulate = true;
+  bool moveHead = true;
+  bool render = true;
+  const hair::Camera* camera = nullptr; // default: the scene's camera
+  VkImage presentImage = VK_NULL_HANDLE;
+  VkExtent2D presentExtent = {};
+  VkSemaphore waitSemaphore = VK_NULL_HANDLE;   // the swapchain image is acquired
+  VkSemaphore signalSemaphore = VK_NULL_HANDLE; // the blit is done, present may go
+};
+
+// Waits for the frame slot to be free (collecting its timings) and returns it.
+PerFrame& nextFrame(App& app);
+void submitFrame(App& app, PerFrame& frame, const FrameRequest& request);
+// Waits for every frame in flight and collects its timings.
+void finishFrames(App& app);
+// Restores the initial strand state and the head's rest pose.
+void resetApp(App& app);
+
+// The camera view of the scene at the app's current time.
+hair::View sceneView(const App& app, const hair::Camera& camera);
+
+} // namespace app

@@ -1,0 +1,199 @@
+// A small table-driven parser: each flag names the commands that take it, its value's form and
+// what it sets. Values are parsed strictly (the whole text, finite numbers, stated ranges).
+#include "cli.h"
+
+#include <charconv>
+#include <cmath>
+#include <functional>
+#include <sstream>
+#include <vector>
+
+namespace app {
+namespace {
+
+struct Flag {
+  const char* name;
+  const char* commands; // space-separated list
+  const char* valueName; // nullptr for a switch
+  const char* help;
+  std::function<std::string(Options&, const std::string&)> apply; // returns an error or ""
+};
+
+std::string got(const std::string& value) { return " (got '" + value + "')"; }
+
+// Strict unsigned integer in [low, high].
+std::string parseCount(const std::string& value, uint64_t low, uint64_t high, uint32_t& out) {
+  uint64_t parsed = 0;
+  auto [end, error] = std::from_chars(value.data(), value.data() + value.size(), parsed);
+  bool ok = !value.empty() && error == std::errc() && end == value.data() + value.size();
+  if (!ok || parsed < low || parsed > high) {
+    if (low == 1 && high >= 1000000) return "must be a positive integer" + got(value);
+    return "must be an integer from " + std::to_string(low) + " to " + std::to_string(high) + got(value);
+  }
+  out = uint32_t(parsed);
+  return "";
+}
+
+// Strict finite number in [low, high] (or (low, high] when `lowOpen`).
+std::string parseNumber(const std::string& value, double low, double high, bool lowOpen, double& out) {
+  double parsed = 0;
+  auto [end, error] = std::from_chars(value.data(), value.data() + value.size(), parsed);
+  bool ok = !value.empty() && error == std::errc() && end == value.data() + value.size() && std::isfinite(parsed);
+  if (!ok) return "must be a finite number" + got(value);
+  if (parsed < low || parsed > high || (lowOpen && parsed == low)) {
+    std::ostringstream range;
+    range << "must be " << (lowOpen ? "greater than " : "at least ") << low << " and at most " << high;
+    return range.str() + got(value);
+  }
+  out = parsed;
+  return "";
+}
+
+std::string parseVector(const std::string& value, glm::dvec3& out) {
+  std::vector<std::string> parts;
+  std::stringstream stream(value);
+  for (std::string part; std::getline(stream, part, ',');) parts.push_back(part);
+  if (parts.size() != 3) return "must be three numbers x,y,z" + got(value);
+  for (int i = 0; i < 3; ++i) {
+    std::string error = parseNumber(parts[i], -1e4, 1e4, false, out[i]);
+    if (!error.empty()) return "component " + std::to_string(i + 1) + " " + error;
+  }
+  return "";
+}
+
+constexpr uint64_t kMaxParticles = 1ull << 26; // 64 Mi particles: 1 GiB of vec4 per buffer
+
+const std::vector<Flag>& flags() {
+  static const std::vector<Flag> table = {
+      {"--device", "view render bench", "N", "use Vulkan device N (as listed by the loader)",
+       [](Options& o, const std::string& v) {
+         uint32_t index = 0;
+         std::string error = parseCount(v, 0, 255, index);
+         o.context.deviceIndex = int(index);
+         return error;
+       }},
+      {"--validate", "view render bench", nullptr,
+       "enable validation (synchronization too); any message makes the run fail (status 1)",
+       [](Options& o, const std::string&) { o.context.validate = true; return std::string(); }},
+      {"--frames", "view render bench", "N", "frames to simulate (render: 90; bench: 120 after warm-up; view: until closed)",
+       [](Options& o, const std::string& v) { return parseCount(v, 1, 10000000, o.frames); }},
+      {"--out", "render", "FILE", "PNG to write (default out/strands.png)",
+       [](Options& o, const std::string& v) { o.out = v; return std::string(); }},
+      {"--json", "bench", "FILE", "also write the results as JSON",
+       [](Options& o, const std::string& v) { o.json = v; return std::string(); }},
+      {"--warmup", "bench", "N", "frames run before timing (default 10)",
+       [](Options& o, const std::string& v) { return parseCount(v, 0, 100000, o.warmup); }},
+      {"--width", "view render bench", "W", "image width in pixels (default 1280)",
+       [](Options& o, const std::string& v) { return parseCount(v, 16, 16384, o.scene.width); }},
+      {"--height", "view render bench", "H", "image height in pixels (default 720)",
+       [](Options& o, const std::string& v) { return parseCount(v, 16, 16384, o.scene.height); }},
+      {"--strands", "view render bench", "N", "number of strands (default 6000)",
+       [](Options& o, const std::string& v) { return parseCount(v, 1, kMaxParticles, o.scene.emitter.strandCount); }},
+      {"--particles", "view render bench", "N", "particles per strand, root included (default 16)",
+       [](Options& o, const std::string& v) { return parseCount(v, 2, 4096, o.scene.emitter.particlesPerStrand); }},
+      {"--length", "view render bench", "M", "strand length in metres (default 0.24)",
+       [](Options& o, const std::string& v) { return parseNumber(v, 0.0, 100.0, true, o.scene.emitter.lengthMeters); }},
+      {"--dt", "view render bench", "S", "frame time step in seconds (default 1/60)",
+       [](Options& o, const std::string& v) { return parseNumber(v, 0.0, 1.0, true, o.scene.solver.frameSeconds); }},
+      {"--substeps", "view render bench", "N", "substeps per frame (default 4)",
+       [](Options& o, const std::string& v) { return parseCount(v, 1, 1000, o.scene.solver.substeps); }},
+      {"--damping", "view render bench", "S", "DFTL s_damping from 0 (plain FTL) to 1 (default 0.9)",
+       [](Options& o, const std::string& v) { return parseNumber(v, 0.0, 1.0, false, o.scene.solver.damping); }},
+      {"--gravity", "view render bench", "X,Y,Z", "gravity in m/s^2 (default 0,-9.81,0)",
+       [](Options& o, const std::string& v) { return parseVector(v, o.scene.solver.gravity); }},
+      {"--no-collision", "view render bench", nullptr, "strands pass through the head",
+       [](Options& o, const std::string&) { o.scene.head.collide = false; return std::string(); }},
+      {"--no-animation", "view render bench", nullptr, "the head stays still",
+       [](Options& o, const std::string&) { o.scene.motion.animate = false; return std::string(); }},
+  };
+  return table;
+}
+
+bool takes(const Flag& flag, const std::string& command) {
+  std::stringstream stream(flag.commands);
+  for (std::string name; stream >> name;)
+    if (name == command) return true;
+  return false;
+}
+
+const char* summary(const std::string& command) {
+  if (command == "view") return "a window with an orbit camera (drag: orbit, scroll: zoom; space: pause, "
+                                "s: step, r: reset, a: head animation on/off, esc: quit)";
+  if (command == "render") return "simulate offscreen and write the last frame to a PNG";
+  return "time the simulation and rendering passes on the GPU (median and p95 per pass)";
+}
+
+std::string commandUsage(const std::string& command) {
+  std::string text = "usage: strands " + command + " [options]\n  " + summary(command) + "\n\noptions:\n";
+  for (const Flag& flag : flags()) {
+    if (!takes(flag, command)) continue;
+    std::string left = std::string("  ") + flag.name + (flag.valueName ? std::string(" ") + flag.valueName : "");
+    left.resize(std::max<size_t>(left.size() + 1, 22), ' ');
+    text += left + flag.help + "\n";
+  }
+  return text + "  --help              this text\n";
+}
+
+std::string mainUsage() {
+  return "usage: strands <command> [options]\n\ncommands:\n"
+         "  view     " + std::string(summary("view")) + "\n"
+         "  render   " + summary("render") + "\n"
+         "  bench    " + summary("bench") + "\n\n"
+         "strands <command> --help lists the command's options.\n";
+}
+
+} // namespace
+
+Parse parseOptions(int argc, char** argv, Options& options, std::string& message) {
+  if (argc < 2) {
+    message = mainUsage();
+    return Parse::Error;
+  }
+  std::string command = argv[1];
+  if (command == "--help" || command == "-h" || command == "help") {
+    message = mainUsage();
+    return Parse::Help;
+  }
+  if (command != "view" && command != "render" && command != "bench") {
+    message = "strands: unknown command '" + command + "' (commands: view, render, bench)";
+    return Parse::Error;
+  }
+  options.command = command;
+  std::string prefix = "strands " + command + ": ";
+  for (int i = 2; i < argc; ++i) {
+    std::string argument = argv[i];
+    if (argument == "--help" || argument == "-h") {
+      message = commandUsage(command);
+      return Parse::Help;
+    }
+    const Flag* match = nullptr;
+    for (const Flag& flag : flags())
+      if (argument == flag.name && takes(flag, command)) match = &flag;
+    if (!match) {
+      message = prefix + "unknown option '" + argument + "' (strands " + command + " --help lists them)";
+      return Parse::Error;
+    }
+    std::string value;
+    if (match->valueName) {
+      if (i + 1 >= argc) {
+        message = prefix + match->name + " needs a value (" + match->valueName + ")";
+        return Parse::Error;
+      }
+      value = argv[++i];
+    }
+    std::string error = match->apply(options, value);
+    if (!error.empty()) {
+      message = prefix + match->name + ": " + error;
+      return Parse::Error;
+    }
+  }
+  uint64_t particles = uint64_t(options.scene.emitter.strandCount) * options.scene.emitter.particlesPerStrand;
+  if (particles > kMaxParticles) {
+    message = prefix + "--strands x --particles: " + std::to_string(particles) +
+              " particles is more than the limit of " + std::to_string(kMaxParticles);
+    return Parse::Error;
+  }
+  return Parse::Run;
+}
+
+} // namespace app

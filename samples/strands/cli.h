@@ -1,0 +1,31 @@
+// Command-line parsing for `strands view|render|bench`. Every value a user types is checked; a wrong
+// flag or value is one clear message (command, flag, what was wrong, what was given) and status 2.
+#pragma once
+#include "hair/scene.h"
+#include "vk/context.h"
+
+#include <string>
+
+namespace app {
+
+struct Options {
+  std::string command; // view, render or bench
+  vk::ContextOptions context;
+  hair::Scene scene = hair::defaultScene();
+  uint32_t frames = 0;  // 0: the command's default (render 90, bench 120, view until closed)
+  uint32_t warmup = 10; // bench
+  std::string out = "out/strands.png"; // render
+  std::string json;     // bench
+};
+
+enum class Parse { Run, Help, Error };
+
+// Parses argv. On Help or Error, `message` holds the text to print (stdout or stderr).
+Parse parseOptions(int argc, char** argv, Options& options, std::string& message);
+
+// Exit statuses.
+constexpr int kExitOk = 0;
+constexpr int kExitFailure = 1; // a run-time failure, or validation messages under --validate
+constexpr int kExitUsage = 2;   // bad input
+
+} // namespace app

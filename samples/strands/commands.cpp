@@ -1,0 +1,137 @@
+// `strands render` and `strands bench`: offscreen, fixed time step, timings from GPU timestamps.
+#include "commands.h"
+
+#include "app.h"
+#include "stats.h"
+
+#include "vk/image_file.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdio>
+
+namespace app {
+
+int startApp(App& app, const AppOptions& options, const std::string& command) {
+  std::string error;
+  if (createApp(app, options, error)) {
+    std::printf("device: %s (%s)\n", app.context.deviceName.c_str(), app.context.driverName.c_str());
+    return -1;
+  }
+  std::fprintf(stderr, "strands %s: %s\n", command.c_str(), error.c_str());
+  destroyApp(app);
+  return error.rfind("--", 0) == 0 ? kExitUsage : kExitFailure;
+}
+
+int validationStatus(const Options& options, const std::string& command) {
+  if (!options.context.validate) return kExitOk;
+  uint32_t count = vk::validationMessageCount();
+  if (count == 0) {
+    std::printf("validation: no messages\n");
+    return kExitOk;
+  }
+  std::fprintf(stderr, "strands %s: %u validation message%s (see above)\n", command.c_str(), count,
+               count == 1 ? "" : "s");
+  return kExitFailure;
+}
+
+namespace {
+
+std::vector<double> column(const std::vector<FrameTimes>& times, double FrameTimes::*field) {
+  std::vector<double> values;
+  for (const FrameTimes& time : times)
+    if (time.*field >= 0.0) values.push_back(time.*field);
+  return values;
+}
+
+void printSceneLine(const App& app) {
+  const hair::Scene& scene = app.scene;
+  std::printf("scene: %u strands x %u particles, %u substeps of %.3f ms, %ux%u, %ux MSAA\n",
+              app.strands.strandCount(), scene.emitter.particlesPerStrand, scene.solver.substeps,
+              1e3 * scene.solver.frameSeconds / scene.solver.substeps, scene.width, scene.height,
+              unsigned(app.renderer.target.samples));
+}
+
+} // namespace
+
+int runRender(const Options& options) {
+  App app;
+  AppOptions appOptions;
+  appOptions.context = options.context;
+  appOptions.scene = options.scene;
+  if (int status = startApp(app, appOptions, "render"); status >= 0) return status;
+  printSceneLine(app);
+  uint32_t frames = options.frames ? options.frames : 90;
+  // The last two frames render: the first warms the pipelines (lavapipe compiles at first use),
+  // the second is the image and the timing. Both show the same simulation state at their time.
+  for (uint32_t i = 0; i < frames; ++i) {
+    PerFrame& frame = nextFrame(app);
+    FrameRequest request;
+    request.render = i + 2 >= frames;
+    submitFrame(app, frame, request);
+  }
+  finishFrames(app);
+  std::vector<double> simulation = column(app.times, &FrameTimes::simulationMs);
+  std::vector<double> rendering = column(app.times, &FrameTimes::renderingMs);
+  std::printf("simulation: %.3f ms median per frame, p95 %.3f ms, over %u frames (GPU timestamps)\n",
+              median(simulation), quantile(simulation, 0.95), frames);
+  std::printf("rendering: %.3f ms for the last frame (GPU timestamps)\n", rendering.back());
+
+  vk::Rgba8Image image = vk::downloadImage(app.context, app.renderer.target.resolved);
+  destroyApp(app);
+  if (int status = validationStatus(options, "render"); status != kExitOk) return status;
+  std::string error;
+  if (!vk::writePng(options.out, image, error)) {
+    std::fprintf(stderr, "strands render: %s\n", error.c_str());
+    return kExitFailure;
+  }
+  std::printf("wrote %s\n", options.out.c_str());
+  return kExitOk;
+}
+
+int runBench(const Options& options) {
+  App app;
+  AppOptions appOptions;
+  appOptions.context = options.context;
+  appOptions.scene = options.scene;
+  if (int status = startApp(app, appOptions, "bench"); status >= 0) return status;
+  printSceneLine(app);
+  uint32_t frames = options.frames ? options.frames : 120;
+  for (uint32_t i = 0; i < options.warmup + frames; ++i) submitFrame(app, nextFrame(app), FrameRequest{});
+  finishFrames(app);
+  std::vector<FrameTimes> measured(app.times.begin() + options.warmup, app.times.end());
+  nlohmann::json result;
+  result["device"] = app.context.deviceName;
+  result["driver"] = app.context.driverName;
+  result["strands"] = app.strands.strandCount();
+  result["particles_per_strand"] = app.scene.emitter.particlesPerStrand;
+  result["particles"] = app.strands.particleCount();
+  result["substeps"] = app.scene.solver.substeps;
+  result["frame_seconds"] = app.scene.solver.frameSeconds;
+  result["width"] = app.scene.width;
+  result["height"] = app.scene.height;
+  result["msaa_samples"] = unsigned(app.renderer.target.samples);
+  result["warmup_frames"] = options.warmup;
+  result["frames"] = frames;
+  std::printf("%-12s %10s %10s\n", "pass", "median ms", "p95 ms");
+  for (auto [name, field] : {std::pair{"simulation", &FrameTimes::simulationMs},
+                             std::pair{"rendering", &FrameTimes::renderingMs}}) {
+    std::vector<double> values = column(measured, field);
+    result["passes"][name] = {{"median_ms", median(values)}, {"p95_ms", quantile(values, 0.95)},
+                              {"frames", values.size()}};
+    std::printf("%-12s %10.3f %10.3f\n", name, median(values), quantile(values, 0.95));
+  }
+  destroyApp(app);
+  if (int status = validationStatus(options, "bench"); status != kExitOk) return status;
+  if (!options.json.empty()) {
+    std::string error;
+    if (!writeFileAtomic(options.json, result.dump(2) + "\n", error)) {
+      std::fprintf(stderr, "strands bench: %s\n", error.c_str());
+      return kExitFailure;
+    }
+    std::printf("wrote %s\n", options.json.c_str());
+  }
+  return kExitOk;
+}
+
+} // namespace app

@@ -1,0 +1,23 @@
+# Compiles every `name.stage.glsl` into `${build}/shaders/name.stage.spv` at build time, with depfiles
+# so that editing an included header rebuilds the shaders that include it.
+set(STRANDS_SHADER_OUTPUT_DIR ${CMAKE_BINARY_DIR}/shaders CACHE INTERNAL "")
+file(GLOB shader_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.*.glsl)
+
+set(spirv_outputs)
+foreach(source ${shader_sources})
+  get_filename_component(name ${source} NAME)
+  string(REGEX REPLACE "\\.glsl$" "" stem ${name})
+  set(output ${STRANDS_SHADER_OUTPUT_DIR}/${stem}.spv)
+  add_custom_command(
+    OUTPUT ${output}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${STRANDS_SHADER_OUTPUT_DIR}
+    COMMAND ${GLSLANG_VALIDATOR} -V --target-env vulkan1.3 --quiet -I${CMAKE_CURRENT_SOURCE_DIR}
+            --depfile ${output}.d -o ${output} ${source}
+    DEPENDS ${source}
+    DEPFILE ${output}.d
+    COMMENT "glslang ${name}"
+    VERBATIM)
+  list(APPEND spirv_outputs ${output})
+endforeach()
+
+add_custom_target(strands_shaders ALL DEPENDS ${spirv_outputs})

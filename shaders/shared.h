@@ -1,0 +1,107 @@
+// The one definition of everything the C++ side and the shaders both read: buffer structs (std430),
+// push-constant blocks, binding numbers, specialization-constant ids and workgroup sizes.
+// Every vec3 is carried in a vec4 so std430 and C++ agree without hidden padding.
+#ifndef STRANDS_SHARED_H
+#define STRANDS_SHARED_H
+
+#ifdef __cplusplus
+#include <cstdint>
+#include <glm/glm.hpp>
+namespace gpu {
+using vec2 = glm::vec2;
+using vec4 = glm::vec4;
+using mat4 = glm::mat4;
+using uint = uint32_t;
+#define SHARED_CONST static constexpr uint32_t
+#else
+#define SHARED_CONST const uint
+#endif
+
+// Workgroup size of the simulation: one invocation per strand (follow-the-leader is sequential
+// down a strand). 64 suits NVIDIA and AMD; lavapipe runs any size from 8 to 1024 at one speed.
+SHARED_CONST kSimulateLocalSize = 64;
+
+// Descriptor bindings of the simulation (set 0, push descriptors).
+SHARED_CONST kBindingPositions = 0;  // vec4[particles]: xyz metres, w inverse mass (0 = pinned)
+SHARED_CONST kBindingVelocities = 1; // vec4[particles]: xyz stored DFTL velocity m/s, w unused
+SHARED_CONST kBindingTangents = 2;   // vec4[particles]: xyz unit tangent root to tip, w unused
+SHARED_CONST kBindingStrands = 3;    // Strand[strands]
+SHARED_CONST kBindingRestLengths = 4; // float[particles]: rest length of the segment ending here
+
+// Descriptor bindings of the strand renderer (set 0, push descriptors).
+SHARED_CONST kBindingRenderPositions = 0;
+SHARED_CONST kBindingRenderTangents = 1;
+SHARED_CONST kBindingRenderAttributes = 2; // ParticleAttributes[particles]
+SHARED_CONST kBindingMaterial = 3;         // Material (uniform)
+SHARED_CONST kBindingStrandTexture = 4;    // RGBA: R noise, G shift1, B shift2, A gloss
+SHARED_CONST kBindingBaseTexture = 5;      // RGBA base colour
+
+// The procedural head sphere: a UV sphere of kHeadStacks x kHeadSlices quads.
+SHARED_CONST kHeadStacks = 32;
+SHARED_CONST kHeadSlices = 64;
+
+// Specialization constant ids.
+SHARED_CONST kSpecLocalSize = 0;       // simulate.comp: local_size_x
+SHARED_CONST kSpecCollideSphere = 1;   // simulate.comp: 1 = resolve the head-sphere collision
+
+struct Strand {
+  uint firstParticle;
+  uint particleCount;
+  uint pad0;
+  uint pad1;
+  vec4 rootLocal;      // xyz: root position in head space (metres)
+  vec4 directionLocal; // xyz: unit growth direction at the root in head space
+};
+
+// Static per-particle data the renderer needs for texture coordinates and width.
+struct ParticleAttributes {
+  uint strandIndex;
+  float rootDistance; // 0 at the root, 1 at the tip, by rest length
+};
+
+// Push constants of one simulation step (one substep).
+struct StepParams {
+  mat4 headTransform;   // head space to world at the end of this step
+  vec4 gravityDt;       // xyz gravity m/s^2, w: step dt in seconds
+  vec4 collider;        // xyz centre (world), w radius (metres, margin included)
+  float damping;        // DFTL s_damping in [0, 1]
+  uint strandCount;
+  uint writeTangents;   // 1 on the last substep of a frame
+  uint pad;
+};
+
+// Push constants of the strand draw.
+struct DrawParams {
+  mat4 viewProjection;
+  vec4 eye;        // xyz world camera position
+  vec4 widthCount; // x root width m, y tip width m, z strand count
+};
+
+// Push constants of the head draw (a procedural sphere; the scale is in the model matrix).
+struct HeadDrawParams {
+  mat4 viewProjection;
+  mat4 model;
+};
+
+// The Scheuermann material and light (uniform buffer). Colours are linear RGB in xyz.
+struct Material {
+  vec4 lightDirection; // xyz unit vector toward the light (world)
+  vec4 lightColor;     // xyz colour, w intensity I_light
+  vec4 diffuseColor;   // M_diffuse; w: diffuse scale
+  vec4 specularColor1; // M_specular1; w: shininess1
+  vec4 specularColor2; // M_specular2; w: shininess2
+  vec4 params;         // x diffuse bias, y texture repeat along the strand, z ambient, w unused
+  vec4 headColor;      // xyz albedo of the head sphere
+};
+
+#ifdef __cplusplus
+static_assert(sizeof(Strand) == 48, "Strand must match std430");
+static_assert(sizeof(ParticleAttributes) == 8, "ParticleAttributes must match std430");
+static_assert(sizeof(StepParams) == 112, "StepParams must match the push-constant block");
+static_assert(sizeof(DrawParams) <= 128, "DrawParams must fit the guaranteed 128 bytes");
+static_assert(sizeof(HeadDrawParams) <= 128, "HeadDrawParams must fit the guaranteed 128 bytes");
+static_assert(sizeof(Material) == 112, "Material must match std140");
+} // namespace gpu
+#endif
+
+#endif
