@@ -66,8 +66,8 @@ struct MaterialSettings {
 };
 
 struct Camera {
-  glm::dvec3 eye = {0.56, 0.1, -0.14};
-  glm::dvec3 target = {0.0, -0.06, 0.0};
+  glm::dvec3 eye = {0.62, 0.06, -0.16};
+  glm::dvec3 target = {0.0, -0.09, 0.0};
   double fovYDegrees = 40.0;
   double nearMeters = 0.01;
   double farMeters = 10.0;

@@ -167,6 +167,17 @@ void resetApp(App& app) {
   hair::resetSimulation(app.context, app.simulation, app.strands);
 }
 
+vk::Rgba8Image renderOffscreen(App& app, uint32_t frames) {
+  for (uint32_t i = 0; i < frames; ++i) {
+    PerFrame& frame = nextFrame(app);
+    FrameRequest request;
+    request.render = i + 2 >= frames;
+    submitFrame(app, frame, request);
+  }
+  finishFrames(app);
+  return vk::downloadImage(app.context, app.renderer.target.resolved);
+}
+
 hair::View sceneView(const App& app, const hair::Camera& camera) {
   return {camera.eye, hair::viewProjection(camera, app.scene.width, app.scene.height)};
 }

@@ -8,6 +8,7 @@
 #include "hair/simulation.h"
 #include "hair/strands.h"
 #include "vk/context.h"
+#include "vk/image_file.h"
 #include "vk/timestamps.h"
 
 #include <functional>
@@ -76,6 +77,11 @@ void submitFrame(App& app, PerFrame& frame, const FrameRequest& request);
 void finishFrames(App& app);
 // Restores the initial strand state and the head's rest pose.
 void resetApp(App& app);
+
+// Simulates `frames` frames offscreen and returns the last one's image (`strands render` and the
+// reference-image test). The last two frames render: the first warms the pipelines (lavapipe
+// compiles at first use), the second is the image and its timing.
+vk::Rgba8Image renderOffscreen(App& app, uint32_t frames);
 
 // The camera view of the scene at the app's current time.
 hair::View sceneView(const App& app, const hair::Camera& camera);

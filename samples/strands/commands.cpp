@@ -62,22 +62,12 @@ int runRender(const Options& options) {
   if (int status = startApp(app, appOptions, "render"); status >= 0) return status;
   printSceneLine(app);
   uint32_t frames = options.frames ? options.frames : 90;
-  // The last two frames render: the first warms the pipelines (lavapipe compiles at first use),
-  // the second is the image and the timing. Both show the same simulation state at their time.
-  for (uint32_t i = 0; i < frames; ++i) {
-    PerFrame& frame = nextFrame(app);
-    FrameRequest request;
-    request.render = i + 2 >= frames;
-    submitFrame(app, frame, request);
-  }
-  finishFrames(app);
+  vk::Rgba8Image image = renderOffscreen(app, frames);
   std::vector<double> simulation = column(app.times, &FrameTimes::simulationMs);
   std::vector<double> rendering = column(app.times, &FrameTimes::renderingMs);
   std::printf("simulation: %.3f ms median per frame, p95 %.3f ms, over %u frames (GPU timestamps)\n",
               median(simulation), quantile(simulation, 0.95), frames);
   std::printf("rendering: %.3f ms for the last frame (GPU timestamps)\n", rendering.back());
-
-  vk::Rgba8Image image = vk::downloadImage(app.context, app.renderer.target.resolved);
   destroyApp(app);
   if (int status = validationStatus(options, "render"); status != kExitOk) return status;
   std::string error;

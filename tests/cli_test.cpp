@@ -1,0 +1,83 @@
+// The strands executable as a user runs it: bad input gets one clear message and status 2,
+// bench writes the JSON it promises, and view presents frames in a real window under Xvfb.
+#include "support.h"
+
+#include <nlohmann/json.hpp>
+
+#include <fstream>
+#include <regex>
+
+namespace {
+
+using namespace test;
+
+void expectUsageError(const std::string& arguments, const std::string& message) {
+  CommandResult result = runStrands(arguments);
+  EXPECT_EQ(result.status, 2) << arguments << "\n" << result.output;
+  EXPECT_NE(result.output.find(message), std::string::npos) << arguments << "\nexpected: " << message
+                                                            << "\ngot: " << result.output;
+}
+
+TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
+  expectUsageError("", "usage: strands <command>");
+  expectUsageError("frobnicate", "strands: unknown command 'frobnicate' (commands: view, render, bench)");
+  expectUsageError("render --bogus", "strands render: unknown option '--bogus'");
+  expectUsageError("render --json x.json", "strands render: unknown option '--json'");
+  expectUsageError("render --out", "strands render: --out needs a value (FILE)");
+  expectUsageError("render --frames -3", "strands render: --frames: must be a positive integer (got '-3')");
+  expectUsageError("render --frames 3x", "strands render: --frames: must be a positive integer (got '3x')");
+  expectUsageError("bench --width 8", "strands bench: --width: must be an integer from 16 to 16384 (got '8')");
+  expectUsageError("render --damping 1.5", "strands render: --damping: must be at least 0 and at most 1 (got '1.5')");
+  expectUsageError("render --dt 0", "strands render: --dt: must be greater than 0 and at most 1 (got '0')");
+  expectUsageError("render --dt nan", "strands render: --dt: must be a finite number (got 'nan')");
+  expectUsageError("render --gravity 0,inf,0", "strands render: --gravity: component 2 must be a finite number (got 'inf')");
+  expectUsageError("render --gravity 1,2", "strands render: --gravity: must be three numbers x,y,z (got '1,2')");
+  expectUsageError("render --particles 1", "strands render: --particles: must be an integer from 2 to 4096 (got '1')");
+  expectUsageError("render --strands 40000000 --particles 16",
+                   "strands render: --strands x --particles: 640000000 particles is more than the limit");
+  expectUsageError("render --device 99 --frames 1", "strands render: --device: no device 99");
+}
+
+TEST(Cli, HelpListsTheOptionsAndSucceeds) {
+  CommandResult result = runStrands("render --help");
+  EXPECT_EQ(result.status, 0);
+  EXPECT_NE(result.output.find("usage: strands render [options]"), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("--out FILE"), std::string::npos) << result.output;
+}
+
+TEST(Cli, AFailedWriteLeavesNoFile) {
+  std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/no-such-dir/out.png";
+  CommandResult result = runStrands("render --frames 2 --strands 10 --width 64 --height 64 --out '" + path + "'");
+  EXPECT_EQ(result.status, 1) << result.output;
+  EXPECT_NE(result.output.find(path + ": cannot write"), std::string::npos) << result.output;
+  EXPECT_FALSE(std::ifstream(path).good());
+}
+
+TEST(Cli, BenchWritesMedianAndP95PerPass) {
+  std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/bench.json";
+  std::remove(path.c_str());
+  CommandResult result = runStrands("bench --validate --frames 6 --warmup 2 --strands 300 --width 160 --height 90 --json '" + path + "'");
+  ASSERT_EQ(result.status, 0) << result.output;
+  std::ifstream file(path);
+  nlohmann::json json = nlohmann::json::parse(file);
+  EXPECT_FALSE(json["device"].get<std::string>().empty());
+  EXPECT_FALSE(json["driver"].get<std::string>().empty());
+  EXPECT_EQ(json["strands"], 300);
+  EXPECT_EQ(json["particles"], 300 * 16);
+  for (const char* pass : {"simulation", "rendering"}) {
+    double median = json["passes"][pass]["median_ms"], p95 = json["passes"][pass]["p95_ms"];
+    EXPECT_GT(median, 0.0) << pass;
+    EXPECT_GE(p95, median) << pass;
+    EXPECT_EQ(json["passes"][pass]["frames"], 6) << pass;
+  }
+}
+
+TEST(Cli, ViewPresentsFramesInARealWindowWithoutValidationMessages) {
+  CommandResult result = runStrandsUnderXvfb("view --validate --frames 12 --strands 400 --width 320 --height 240");
+  if (result.status == -1) GTEST_SKIP() << "xvfb-run is not installed (third_party/install-deps.sh installs it)";
+  EXPECT_EQ(result.status, 0) << result.output;
+  EXPECT_NE(result.output.find("presented 12 frames"), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("validation: no messages"), std::string::npos) << result.output;
+}
+
+} // namespace

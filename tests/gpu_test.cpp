@@ -1,0 +1,130 @@
+// GPU simulation tests against the double-precision reference, on the device the loader offers
+// (lavapipe in CI), with validation on.
+#include "support.h"
+
+#include <algorithm>
+
+namespace {
+
+using namespace test;
+
+hair::StrandSet smallDefaultSet(hair::Scene& scene, uint32_t strands) {
+  scene.emitter.strandCount = strands;
+  return hair::growSphereCap(scene.emitter, scene.head, hair::headTransform(scene, 0.0));
+}
+
+// Frame by frame, in the default scene (swinging head, collisions, 4 substeps): the CPU reference
+// starts each frame from the GPU's state and steps it in double; the GPU's float result agrees to
+// 1e-5 of the strand length (2.4 micrometres) at every particle, tangents to 1e-3.
+TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
+  hair::Scene scene = hair::defaultScene();
+  hair::StrandSet set = smallDefaultSet(scene, 256);
+  hair::Simulation simulation = hair::createSimulation(context, set, true);
+  double worstPosition = 0.0, worstTangent = 0.0;
+  for (uint64_t frame = 0; frame < 60; ++frame) {
+    hair::ReferenceState reference;
+    reference.positions = toDouble(downloadVec4(context, simulation.positions));
+    reference.velocities = toDouble(downloadVec4(context, simulation.velocities));
+    reference.tangents = toDouble(downloadVec4(context, simulation.tangents));
+    std::vector<hair::StepInput> steps = hair::frameSteps(scene, frame);
+    stepOnGpu(context, simulation, steps);
+    for (const hair::StepInput& step : steps) hair::referenceStep(reference, set, step, true);
+    std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
+    std::vector<glm::vec4> tangents = downloadVec4(context, simulation.tangents);
+    for (size_t i = 0; i < positions.size(); ++i) {
+      worstPosition = std::max(worstPosition, glm::length(glm::dvec3(positions[i]) - reference.positions[i]));
+      worstTangent = std::max(worstTangent, glm::length(glm::dvec3(tangents[i]) - reference.tangents[i]));
+    }
+  }
+  EXPECT_LT(worstPosition / scene.emitter.lengthMeters, 1e-5) << "worst position error " << worstPosition << " m";
+  std::printf("worst per-frame error %.3g m, tangent %.3g\n", worstPosition, worstTangent);
+  EXPECT_LT(worstTangent, 1e-3) << "worst tangent difference " << worstTangent;
+  hair::destroySimulation(context, simulation);
+}
+
+// Whole trajectories: one second of the default scene run independently in float (GPU) and double
+// (CPU). Hair is chaotic (a strand balanced upright at the crown falls whichever way rounding
+// tips it), so the bound is on the distribution: the median particle within 3e-5 of the strand
+// length and 90% of particles within 3e-4 (measured on lavapipe: 7e-6 and 5e-5). After 0.1 s every
+// particle is within 1e-4.
+TEST_F(GpuTest, TrajectoriesMatchTheDoublePrecisionReference) {
+  hair::Scene scene = hair::defaultScene();
+  hair::StrandSet set = smallDefaultSet(scene, 256);
+  hair::Simulation simulation = hair::createSimulation(context, set, true);
+  hair::ReferenceState reference = hair::referenceInitialState(set);
+  auto errors = [&] {
+    std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
+    std::vector<double> relative;
+    for (size_t i = 0; i < positions.size(); ++i)
+      relative.push_back(glm::length(glm::dvec3(positions[i]) - reference.positions[i]) / scene.emitter.lengthMeters);
+    std::sort(relative.begin(), relative.end());
+    return relative;
+  };
+  for (uint64_t frame = 0; frame < 60; ++frame) {
+    std::vector<hair::StepInput> steps = hair::frameSteps(scene, frame);
+    stepOnGpu(context, simulation, steps);
+    for (const hair::StepInput& step : steps) hair::referenceStep(reference, set, step, true);
+    if (frame + 1 == 6) EXPECT_LT(errors().back(), 1e-4) << "after 0.1 s";
+  }
+  std::vector<double> relative = errors();
+  std::printf("after 1 s: median %.3g, 90th %.3g, max %.3g of the length\n", relative[relative.size() / 2], relative[relative.size() * 9 / 10], relative.back());
+  EXPECT_LT(relative[relative.size() / 2], 3e-5) << "median after 1 s";
+  EXPECT_LT(relative[relative.size() * 9 / 10], 3e-4) << "90th percentile after 1 s";
+  hair::destroySimulation(context, simulation);
+}
+
+// Every step (one substep per frame, so each step is read back), every segment keeps its rest
+// length to float precision: max |l/l0 - 1| below 1e-5, collisions with the head included.
+TEST_F(GpuTest, SegmentLengthsArePreservedEveryStep) {
+  hair::Scene scene = hair::defaultScene();
+  scene.solver.frameSeconds = 1.0 / 240.0;
+  scene.solver.substeps = 1;
+  hair::StrandSet set = smallDefaultSet(scene, 256);
+  hair::Simulation simulation = hair::createSimulation(context, set, true);
+  double worst = 0.0;
+  for (uint64_t frame = 0; frame < 240; ++frame) {
+    stepOnGpu(context, simulation, hair::frameSteps(scene, frame));
+    worst = std::max(worst, maxStretch(toDouble(downloadVec4(context, simulation.positions)), set));
+  }
+  std::printf("max |l/l0 - 1| over 240 steps: %.3g\n", worst);
+  EXPECT_LT(worst, 1e-5);
+  EXPECT_GT(worst, 0.0); // float rounding is there: the check reads real data
+  hair::destroySimulation(context, simulation);
+}
+
+// A one-segment strand on the GPU swings with the exact pendulum period within 0.5% (16 substeps
+// of a 60 Hz frame, as the CPU test; float rounding leaves it at about 0.25%).
+TEST_F(GpuTest, OneSegmentStrandSwingsWithThePendulumPeriod) {
+  const double length = 0.2, angle = glm::radians(30.0);
+  Pendulum pendulum = makePendulum(length, angle, 1.0 / 60.0, 16);
+  hair::Simulation simulation = hair::createSimulation(context, pendulum.set, false);
+  std::vector<double> x;
+  for (uint64_t frame = 0; frame < 360; ++frame) {
+    stepOnGpu(context, simulation, hair::frameSteps(pendulum.scene, frame));
+    x.push_back(downloadVec4(context, simulation.positions)[1].x);
+  }
+  double exact = exactPendulumPeriod(length, 9.81, angle);
+  double measured = measuredPeriod(x, pendulum.scene.solver.frameSeconds);
+  EXPECT_NEAR(measured / exact, 1.0, 5e-3) << "measured " << measured << " s, exact " << exact << " s";
+  std::printf("pendulum period: measured %.5f s, exact %.5f s\n", measured, exact);
+  hair::destroySimulation(context, simulation);
+}
+
+// Roots follow the head transform exactly (they are kinematic).
+TEST_F(GpuTest, RootsFollowTheHead) {
+  hair::Scene scene = hair::defaultScene();
+  hair::StrandSet set = smallDefaultSet(scene, 64);
+  hair::Simulation simulation = hair::createSimulation(context, set, true);
+  for (uint64_t frame = 0; frame < 30; ++frame) stepOnGpu(context, simulation, hair::frameSteps(scene, frame));
+  std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
+  glm::dmat4 head = hair::headTransform(scene, 30 * scene.solver.frameSeconds);
+  double worst = 0.0;
+  for (const gpu::Strand& strand : set.strands) {
+    glm::dvec3 expected = glm::dvec3(head * glm::dvec4(glm::dvec3(strand.rootLocal), 1.0));
+    worst = std::max(worst, glm::length(glm::dvec3(positions[strand.firstParticle]) - expected));
+  }
+  EXPECT_LT(worst, 1e-6);
+  hair::destroySimulation(context, simulation);
+}
+
+} // namespace

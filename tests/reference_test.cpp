@@ -1,0 +1,127 @@
+// CPU tests: the double-precision reference step, the pendulum period, the emitter and textures.
+#include "support.h"
+
+#include "hair/textures.h"
+#include "stats.h"
+
+#include <cmath>
+
+namespace {
+
+using namespace test;
+
+double referencePendulumPeriod(double length, double angle, uint32_t substeps) {
+  Pendulum pendulum = makePendulum(length, angle, 1.0 / 60.0, substeps);
+  hair::ReferenceState state = hair::referenceInitialState(pendulum.set);
+  std::vector<double> x;
+  for (uint64_t frame = 0; frame < 360; ++frame) { // 6 s, about 6.5 periods
+    for (const hair::StepInput& step : hair::frameSteps(pendulum.scene, frame))
+      hair::referenceStep(state, pendulum.set, step, false);
+    x.push_back(state.positions[1].x);
+  }
+  return measuredPeriod(x, pendulum.scene.solver.frameSeconds);
+}
+
+// A one-segment strand is a simple pendulum. FTL's projection loses a little energy each step, so
+// the amplitude decays and the period shortens with it: a first-order error in the step. At 16
+// substeps of a 60 Hz frame (960 Hz) it is within 0.5%, and halving the step shrinks it.
+TEST(Reference, OneSegmentStrandSwingsWithThePendulumPeriod) {
+  const double length = 0.2, angle = glm::radians(30.0);
+  double exact = exactPendulumPeriod(length, 9.81, angle);
+  double coarse = referencePendulumPeriod(length, angle, 8);
+  double fine = referencePendulumPeriod(length, angle, 16);
+  std::printf("pendulum period: exact %.5f s, 8 substeps %.5f s, 16 substeps %.5f s\n", exact, coarse, fine);
+  EXPECT_NEAR(fine / exact, 1.0, 5e-3);
+  EXPECT_LT(std::abs(fine - exact), 0.6 * std::abs(coarse - exact)) << "the error does not shrink with the step";
+}
+
+// Follow-the-leader keeps every segment at its rest length by construction, collisions included.
+TEST(Reference, SegmentLengthsArePreservedToDoubleRounding) {
+  hair::Scene scene = hair::defaultScene();
+  scene.emitter.strandCount = 64;
+  hair::StrandSet set = hair::growSphereCap(scene.emitter, scene.head, hair::headTransform(scene, 0.0));
+  hair::ReferenceState state = hair::referenceInitialState(set);
+  double worst = 0.0;
+  for (uint64_t frame = 0; frame < 120; ++frame)
+    for (const hair::StepInput& step : hair::frameSteps(scene, frame)) {
+      hair::referenceStep(state, set, step, true);
+      worst = std::max(worst, maxStretch(state.positions, set));
+    }
+  EXPECT_LT(worst, 1e-12);
+}
+
+// No free particle ends a step inside the collider (the projection inside the sweep).
+TEST(Reference, NoParticleEndsInsideTheHeadSphere) {
+  hair::Scene scene = hair::defaultScene();
+  scene.emitter.strandCount = 128;
+  hair::StrandSet set = hair::growSphereCap(scene.emitter, scene.head, hair::headTransform(scene, 0.0));
+  hair::ReferenceState state = hair::referenceInitialState(set);
+  double deepest = 0.0;
+  for (uint64_t frame = 0; frame < 120; ++frame)
+    for (const hair::StepInput& step : hair::frameSteps(scene, frame)) {
+      hair::referenceStep(state, set, step, true);
+      for (const gpu::Strand& strand : set.strands)
+        for (uint32_t i = 1; i < strand.particleCount; ++i) {
+          double depth = step.colliderRadius - glm::length(state.positions[strand.firstParticle + i] - step.colliderCentre);
+          deepest = std::max(deepest, depth);
+        }
+    }
+  EXPECT_LT(deepest, 1e-12) << "deepest penetration " << deepest << " m";
+}
+
+// Without the collider, strands fall through: the collision test above is not vacuous.
+TEST(Reference, WithoutTheColliderStrandsFallThroughTheHead) {
+  hair::Scene scene = hair::defaultScene();
+  scene.emitter.strandCount = 128;
+  hair::StrandSet set = hair::growSphereCap(scene.emitter, scene.head, hair::headTransform(scene, 0.0));
+  hair::ReferenceState state = hair::referenceInitialState(set);
+  uint32_t inside = 0;
+  for (uint64_t frame = 0; frame < 60; ++frame)
+    for (const hair::StepInput& step : hair::frameSteps(scene, frame)) hair::referenceStep(state, set, step, false);
+  glm::dvec3 centre = glm::dvec3(hair::headTransform(scene, 1.0)[3]);
+  for (const glm::dvec3& p : state.positions) inside += glm::length(p - centre) < scene.head.radiusMeters * 0.99;
+  EXPECT_GT(inside, 100u);
+}
+
+// The default scene has the stated shape: counts, lengths, roots on the head, pinned roots.
+TEST(Emitter, SphereCapGrowsTheStatedStrands) {
+  hair::Scene scene = hair::defaultScene();
+  hair::StrandSet set = hair::growSphereCap(scene.emitter, scene.head, glm::dmat4(1.0));
+  ASSERT_EQ(set.strandCount(), 6000u);
+  ASSERT_EQ(set.particleCount(), 6000u * 16u);
+  glm::dvec3 axis = glm::normalize(scene.emitter.axis);
+  double minCos = std::cos(glm::radians(scene.emitter.capAngleDegrees));
+  for (const gpu::Strand& strand : set.strands) {
+    glm::dvec3 root = glm::dvec3(set.positions[strand.firstParticle]);
+    EXPECT_NEAR(glm::length(root), scene.head.radiusMeters, 1e-6);
+    EXPECT_GE(glm::dot(glm::normalize(root), axis), minCos - 1e-6);
+    EXPECT_EQ(set.positions[strand.firstParticle].w, 0.0f);
+    double length = 0.0;
+    for (uint32_t i = 1; i < strand.particleCount; ++i) length += set.restLengths[strand.firstParticle + i];
+    EXPECT_NEAR(length, scene.emitter.lengthMeters, 1e-6);
+  }
+}
+
+TEST(Textures, AreDeterministicAndFollowTheSeed) {
+  hair::MaterialSettings material;
+  std::vector<uint8_t> a = hair::makeStrandTexture(material);
+  EXPECT_EQ(a, hair::makeStrandTexture(material));
+  material.textureSeed = 2;
+  EXPECT_NE(a, hair::makeStrandTexture(material));
+  // Shift channels hold the configured shifts, remapped to [0, 1]: their mean is near 0.5 + shift/2.
+  double mean1 = 0.0, mean2 = 0.0;
+  for (size_t i = 0; i < a.size(); i += 4) mean1 += a[i + 1] / 255.0, mean2 += a[i + 2] / 255.0;
+  mean1 /= a.size() / 4, mean2 /= a.size() / 4;
+  hair::MaterialSettings defaults;
+  EXPECT_NEAR(mean1, 0.5 + 0.5 * defaults.primaryShift, 0.01);
+  EXPECT_NEAR(mean2, 0.5 + 0.5 * defaults.secondaryShift, 0.01);
+}
+
+TEST(Stats, QuantilesInterpolateBetweenOrderStatistics) {
+  std::vector<double> samples = {5, 1, 4, 2, 3};
+  EXPECT_DOUBLE_EQ(app::median(samples), 3.0);
+  EXPECT_DOUBLE_EQ(app::quantile(samples, 0.95), 4.8);
+  EXPECT_TRUE(std::isnan(app::median({})));
+}
+
+} // namespace

@@ -1,0 +1,108 @@
+// Test helpers.
+#include "support.h"
+
+#include "vk/check.h"
+#include "vk/resources.h"
+
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <sys/wait.h>
+
+namespace test {
+
+void GpuTest::SetUp() {
+  vk::resetValidationMessageCount();
+  vk::ContextOptions options;
+  options.validate = true;
+  std::string error;
+  ASSERT_TRUE(vk::createInstance(context, options, error)) << error;
+  ASSERT_TRUE(vk::createDevice(context, options, VK_NULL_HANDLE, error)) << error;
+}
+
+void GpuTest::TearDown() {
+  if (context.device) vkDeviceWaitIdle(context.device);
+  vk::destroyContext(context);
+  EXPECT_EQ(vk::validationMessageCount(), 0u) << "validation messages were reported (see the log)";
+}
+
+void stepOnGpu(const vk::Context& context, const hair::Simulation& simulation,
+               const std::vector<hair::StepInput>& steps) {
+  VkCommandBuffer cmd = vk::beginOneTimeCommands(context);
+  hair::recordSimulation(cmd, context, simulation, steps);
+  vk::endOneTimeCommands(context, cmd);
+}
+
+std::vector<glm::vec4> downloadVec4(const vk::Context& context, const vk::Buffer& buffer) {
+  std::vector<uint8_t> bytes = vk::downloadBuffer(context, buffer);
+  std::vector<glm::vec4> values(bytes.size() / sizeof(glm::vec4));
+  std::memcpy(values.data(), bytes.data(), values.size() * sizeof(glm::vec4));
+  return values;
+}
+
+std::vector<glm::dvec3> toDouble(const std::vector<glm::vec4>& positions) {
+  std::vector<glm::dvec3> result;
+  for (const glm::vec4& p : positions) result.push_back(glm::dvec3(p));
+  return result;
+}
+
+double maxStretch(const std::vector<glm::dvec3>& positions, const hair::StrandSet& set) {
+  double worst = 0.0;
+  for (const gpu::Strand& strand : set.strands)
+    for (uint32_t i = 1; i < strand.particleCount; ++i) {
+      uint32_t k = strand.firstParticle + i;
+      double length = glm::length(positions[k] - positions[k - 1]);
+      worst = std::max(worst, std::abs(length / set.restLengths[k] - 1.0));
+    }
+  return worst;
+}
+
+static CommandResult run(const std::string& command) {
+  CommandResult result;
+  std::FILE* pipe = popen((command + " 2>&1").c_str(), "r");
+  if (!pipe) return result;
+  char buffer[4096];
+  size_t count;
+  while ((count = std::fread(buffer, 1, sizeof(buffer), pipe)) > 0) result.output.append(buffer, count);
+  int status = pclose(pipe);
+  result.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+CommandResult runStrands(const std::string& arguments) {
+  return run(std::string("'") + STRANDS_EXECUTABLE + "' " + arguments);
+}
+
+CommandResult runStrandsUnderXvfb(const std::string& arguments) {
+  if (std::system("command -v xvfb-run >/dev/null 2>&1") != 0) return {};
+  return run(std::string("xvfb-run -a -s '-screen 0 1280x720x24' '") + STRANDS_EXECUTABLE + "' " + arguments);
+}
+
+} // namespace test
+
+namespace test {
+
+Pendulum makePendulum(double lengthMeters, double angleRadians, double frameSeconds, uint32_t substeps) {
+  Pendulum pendulum;
+  pendulum.scene.head.collide = false;
+  pendulum.scene.motion.animate = false;
+  pendulum.scene.solver.frameSeconds = frameSeconds;
+  pendulum.scene.solver.substeps = substeps;
+  glm::dvec3 tip(lengthMeters * std::sin(angleRadians), -lengthMeters * std::cos(angleRadians), 0.0);
+  hair::addStrand(pendulum.set, {glm::dvec3(0.0), tip}, glm::dmat4(1.0));
+  return pendulum;
+}
+
+double exactPendulumPeriod(double lengthMeters, double gravity, double angleRadians) {
+  return 4.0 * std::sqrt(lengthMeters / gravity) * std::comp_ellint_1(std::sin(angleRadians / 2.0));
+}
+
+double measuredPeriod(const std::vector<double>& x, double sampleSeconds) {
+  std::vector<double> crossings;
+  for (size_t i = 1; i < x.size(); ++i)
+    if (x[i - 1] < 0.0 && x[i] >= 0.0) crossings.push_back((i - 1 + x[i - 1] / (x[i - 1] - x[i])) * sampleSeconds);
+  if (crossings.size() < 2) return 0.0;
+  return (crossings.back() - crossings.front()) / double(crossings.size() - 1);
+}
+
+} // namespace test

@@ -1,0 +1,60 @@
+// Test helpers: a validated Vulkan context, GPU stepping of a simulation, and running the CLI.
+#pragma once
+#include "hair/reference.h"
+#include "hair/simulation.h"
+#include "vk/context.h"
+
+#include <gtest/gtest.h>
+
+#include <string>
+#include <vector>
+
+namespace test {
+
+// A fixture whose context has validation (with synchronization validation) on; a test fails if
+// any validation warning or error was reported during it.
+class GpuTest : public ::testing::Test {
+protected:
+  void SetUp() override;
+  void TearDown() override;
+  vk::Context context;
+};
+
+// Records one frame's substeps on the GPU and waits.
+void stepOnGpu(const vk::Context& context, const hair::Simulation& simulation,
+               const std::vector<hair::StepInput>& steps);
+std::vector<glm::vec4> downloadVec4(const vk::Context& context, const vk::Buffer& buffer);
+
+// Largest |segment length / rest length - 1| over every segment.
+double maxStretch(const std::vector<glm::dvec3>& positions, const hair::StrandSet& set);
+
+struct CommandResult {
+  int status = -1;
+  std::string output; // stdout and stderr together
+};
+// Runs the strands executable with `arguments` (a shell-quoted string).
+CommandResult runStrands(const std::string& arguments);
+// The same, under a virtual X server (xvfb-run), or status -1 if xvfb-run is missing.
+CommandResult runStrandsUnderXvfb(const std::string& arguments);
+
+std::vector<glm::dvec3> toDouble(const std::vector<glm::vec4>& positions);
+
+} // namespace test
+
+namespace test {
+
+// A one-segment strand (a simple pendulum of length `lengthMeters`) released at rest at
+// `angleRadians` from the vertical, in a scene with no collider and a still head.
+struct Pendulum {
+  hair::Scene scene;
+  hair::StrandSet set;
+};
+Pendulum makePendulum(double lengthMeters, double angleRadians, double frameSeconds, uint32_t substeps);
+
+// T = 4 sqrt(L/g) K(sin(theta0/2)), the exact period of a simple pendulum (docs/NUMERICS.md).
+double exactPendulumPeriod(double lengthMeters, double gravity, double angleRadians);
+
+// Mean period from the upward zero crossings of x(t) (linear interpolation between samples).
+double measuredPeriod(const std::vector<double>& x, double sampleSeconds);
+
+} // namespace test
