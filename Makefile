@@ -2,7 +2,7 @@
 #   make run   install what is missing, build Release, render the default scene to out/strands.png
 #   make test  the same set-up, then every test (ctest)
 # and one for maintainers:
-#   make reference  re-render tests/reference/default.png after an intended visual change
+#   make reference  re-render tests/reference/*.png after an intended visual change
 
 BUILD ?= build
 STRANDS := $(BUILD)/samples/strands/strands
@@ -26,6 +26,8 @@ deps:
 
 reference: build
 	$(STRANDS) render --width 480 --height 270 --frames 90 --out tests/reference/default.png
+	$(STRANDS) render --width 480 --height 270 --frames 90 --out tests/reference/sintel.png \
+	  --scene samples/strands/scenes/sintel.json
 
 clean:
 	rm -rf $(BUILD) out

@@ -27,6 +27,7 @@ SHARED_CONST kBindingVelocities = 1; // vec4[particles]: xyz stored DFTL velocit
 SHARED_CONST kBindingTangents = 2;   // vec4[particles]: xyz unit tangent root to tip, w unused
 SHARED_CONST kBindingStrands = 3;    // Strand[strands]
 SHARED_CONST kBindingRestLengths = 4; // float[particles]: rest length of the segment ending here
+SHARED_CONST kBindingColliders = 5;   // vec4[colliders]: xyz centre in head space, w radius (metres)
 
 // Descriptor bindings of the strand renderer (set 0, push descriptors).
 SHARED_CONST kBindingRenderPositions = 0;
@@ -35,6 +36,8 @@ SHARED_CONST kBindingRenderAttributes = 2; // ParticleAttributes[particles]
 SHARED_CONST kBindingMaterial = 3;         // Material (uniform)
 SHARED_CONST kBindingStrandTexture = 4;    // RGBA: R noise, G shift1, B shift2, A gloss
 SHARED_CONST kBindingBaseTexture = 5;      // RGBA base colour
+SHARED_CONST kBindingMeshPositions = 6;    // vec4[vertices]: head mesh, mesh space
+SHARED_CONST kBindingMeshNormals = 7;      // vec4[vertices]: head mesh, mesh space
 
 // The procedural head sphere: a UV sphere of kHeadStacks x kHeadSlices quads.
 SHARED_CONST kHeadStacks = 32;
@@ -42,7 +45,9 @@ SHARED_CONST kHeadSlices = 64;
 
 // Specialization constant ids.
 SHARED_CONST kSpecLocalSize = 0;       // simulate.comp: local_size_x
-SHARED_CONST kSpecCollideSphere = 1;   // simulate.comp: 1 = resolve the head-sphere collision
+SHARED_CONST kSpecColliderCount = 1;   // simulate_colliders.comp: spheres to collide with
+SHARED_CONST kSpecSecondaryLobe = 2;   // strands.frag: 1 = the secondary specular lobe is shaded
+SHARED_CONST kMaxColliders = 64;       // a scene lists at most this many spheres
 
 struct Strand {
   uint firstParticle;
@@ -63,7 +68,6 @@ struct ParticleAttributes {
 struct StepParams {
   mat4 headTransform;   // head space to world at the end of this step
   vec4 gravityDt;       // xyz gravity m/s^2, w: step dt in seconds
-  vec4 collider;        // xyz centre (world), w radius (metres, margin included)
   float damping;        // DFTL s_damping in [0, 1]
   uint strandCount;
   uint writeTangents;   // 1 on the last substep of a frame
@@ -91,13 +95,13 @@ struct Material {
   vec4 specularColor1; // M_specular1; w: shininess1
   vec4 specularColor2; // M_specular2; w: shininess2
   vec4 params;         // x diffuse bias, y texture repeat along the strand, z ambient, w unused
-  vec4 headColor;      // xyz albedo of the head sphere
+  vec4 headColor;      // xyz albedo of the head (sphere or mesh)
 };
 
 #ifdef __cplusplus
 static_assert(sizeof(Strand) == 48, "Strand must match std430");
 static_assert(sizeof(ParticleAttributes) == 8, "ParticleAttributes must match std430");
-static_assert(sizeof(StepParams) == 112, "StepParams must match the push-constant block");
+static_assert(sizeof(StepParams) == 96, "StepParams must match the push-constant block");
 static_assert(sizeof(DrawParams) <= 128, "DrawParams must fit the guaranteed 128 bytes");
 static_assert(sizeof(HeadDrawParams) <= 128, "HeadDrawParams must fit the guaranteed 128 bytes");
 static_assert(sizeof(Material) == 112, "Material must match std140");

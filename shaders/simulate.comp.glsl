@@ -3,29 +3,33 @@
 // resolved inside the sweep (so lengths stay exact), then the velocity with the DFTL correction
 // s_damping * (-d_{i+1}) / dt, and on a frame's last substep the tangents the renderer reads.
 // The CPU reference (engine/hair/reference.cpp) is the same algorithm in double precision.
+// Built twice: simulate.comp without collisions, simulate_colliders.comp with -DCOLLIDERS (a
+// specialization constant then sets the sphere count). Validation checks descriptors against the
+// unspecialized module, so a scene without colliders needs a module without the collider buffer.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 
 layout(local_size_x_id = 0) in; // kSpecLocalSize
-layout(constant_id = 1) const bool kCollideSphere = true; // kSpecCollideSphere
 
 layout(std430, binding = kBindingPositions) buffer Positions { vec4 positions[]; };
 layout(std430, binding = kBindingVelocities) buffer Velocities { vec4 velocities[]; };
 layout(std430, binding = kBindingTangents) writeonly buffer Tangents { vec4 tangents[]; };
 layout(std430, binding = kBindingStrands) readonly buffer Strands { Strand strands[]; };
 layout(std430, binding = kBindingRestLengths) readonly buffer RestLengths { float restLengths[]; };
+#ifdef COLLIDERS // the simulate_colliders.comp variant; without it there is no collision code or buffer
+layout(constant_id = 1) const uint kColliderCount = 1; // kSpecColliderCount
+layout(std430, binding = kBindingColliders) readonly buffer Colliders { vec4 colliders[]; };
+#endif
 
 layout(push_constant) uniform Push { StepParams step; };
 
 #include "safe_math.glsl"
 
-// Moves q (a point at distance `len` from the settled particle a) out of the collider sphere while
+// Moves q (a point at distance `len` from the settled particle a) out of a collider sphere while
 // keeping |q - a| = len: the nearest point on the circle where both spheres meet. When no point at
 // that length touches the surface (a deep inside), it falls back to a radial push.
-vec3 collideSphere(vec3 a, vec3 q, float len) {
-  vec3 centre = step.collider.xyz;
-  float radius = step.collider.w;
+vec3 collideSphere(vec3 a, vec3 q, float len, vec3 centre, float radius) {
   vec3 fromCentre = q - centre;
   if (dot(fromCentre, fromCentre) >= radius * radius) return q;
   vec3 toCentre = centre - a;
@@ -80,7 +84,12 @@ void main() {
     vec3 predicted = x + dt * velocities[k].xyz + dt * dt * gravity;
     float len = restLengths[k];
     vec3 q = leader + len * safeNormalize(predicted - leader, direction);
-    if (kCollideSphere) q = collideSphere(leader, q, len);
+#ifdef COLLIDERS
+    for (uint c = 0; c < kColliderCount; ++c) {
+      vec3 centre = (step.headTransform * vec4(colliders[c].xyz, 1.0)).xyz;
+      q = collideSphere(leader, q, len, centre, colliders[c].w);
+    }
+#endif
     vec3 correction = q - predicted; // d_i
     if (i >= 2) {
       uint j = k - 1;

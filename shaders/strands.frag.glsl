@@ -12,6 +12,7 @@ layout(location = 2) in vec3 inWorld;
 layout(location = 3) in vec2 inStrandCoord;
 
 layout(location = 0) out vec4 outColor;
+layout(constant_id = 2) const bool kSecondaryLobe = true; // kSpecSecondaryLobe
 
 layout(push_constant) uniform Push { DrawParams draw; };
 layout(std140, binding = kBindingMaterial) uniform MaterialBlock { Material material; };
@@ -46,7 +47,7 @@ void main() {
   vec3 tangent1 = safeNormalize(tangent + normal * shift1, tangent);
   vec3 tangent2 = safeNormalize(tangent + normal * shift2, tangent);
   float specular1 = max(0.0, lightDotNormal * kajiyaKay(tangent1, halfVector, material.specularColor1.w));
-  float specular2 = max(0.0, lightDotNormal * kajiyaKay(tangent2, halfVector, material.specularColor2.w));
+  float specular2 = kSecondaryLobe ? max(0.0, lightDotNormal * kajiyaKay(tangent2, halfVector, material.specularColor2.w)) : 0.0;
 
   vec3 colorDiffuse = base * diffuse * material.diffuseColor.rgb;
   vec3 colorSpecular1 = base * gloss * specular1 * material.specularColor1.rgb;

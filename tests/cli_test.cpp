@@ -20,7 +20,7 @@ void expectUsageError(const std::string& arguments, const std::string& message) 
 
 TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
   expectUsageError("", "usage: strands <command>");
-  expectUsageError("frobnicate", "strands: unknown command 'frobnicate' (commands: view, render, bench)");
+  expectUsageError("frobnicate", "strands: unknown command 'frobnicate' (commands: view, render, bench, plan)");
   expectUsageError("render --bogus", "strands render: unknown option '--bogus'");
   expectUsageError("render --json x.json", "strands render: unknown option '--json'");
   expectUsageError("render --out", "strands render: --out needs a value (FILE)");

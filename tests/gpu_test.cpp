@@ -9,8 +9,12 @@ namespace {
 using namespace test;
 
 hair::StrandSet smallDefaultSet(hair::Scene& scene, uint32_t strands) {
-  scene.emitter.strandCount = strands;
-  return hair::growSphereCap(scene.emitter, scene.head, hair::headTransform(scene, 0.0));
+  scene.strands.count = strands;
+  return hair::growSphereCap(scene.strands, scene.head.radiusMeters, hair::headTransform(scene, 0.0));
+}
+
+hair::Simulation simulationFor(const vk::Context& context, const hair::Scene& scene, const hair::StrandSet& set) {
+  return hair::createSimulation(context, hair::makePlan(scene, set, hair::Mesh{}, 1), set, scene.colliders);
 }
 
 // Frame by frame, in the default scene (swinging head, collisions, 4 substeps): the CPU reference
@@ -19,7 +23,7 @@ hair::StrandSet smallDefaultSet(hair::Scene& scene, uint32_t strands) {
 TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
   hair::Scene scene = hair::defaultScene();
   hair::StrandSet set = smallDefaultSet(scene, 256);
-  hair::Simulation simulation = hair::createSimulation(context, set, true);
+  hair::Simulation simulation = simulationFor(context, scene, set);
   double worstPosition = 0.0, worstTangent = 0.0;
   for (uint64_t frame = 0; frame < 60; ++frame) {
     hair::ReferenceState reference;
@@ -28,7 +32,7 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
     reference.tangents = toDouble(downloadVec4(context, simulation.tangents));
     std::vector<hair::StepInput> steps = hair::frameSteps(scene, frame);
     stepOnGpu(context, simulation, steps);
-    for (const hair::StepInput& step : steps) hair::referenceStep(reference, set, step, true);
+    for (const hair::StepInput& step : steps) hair::referenceStep(reference, set, step, scene.colliders);
     std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
     std::vector<glm::vec4> tangents = downloadVec4(context, simulation.tangents);
     for (size_t i = 0; i < positions.size(); ++i) {
@@ -36,7 +40,7 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
       worstTangent = std::max(worstTangent, glm::length(glm::dvec3(tangents[i]) - reference.tangents[i]));
     }
   }
-  EXPECT_LT(worstPosition / scene.emitter.lengthMeters, 1e-5) << "worst position error " << worstPosition << " m";
+  EXPECT_LT(worstPosition / scene.strands.lengthMeters, 1e-5) << "worst position error " << worstPosition << " m";
   std::printf("worst per-frame error %.3g m, tangent %.3g\n", worstPosition, worstTangent);
   EXPECT_LT(worstTangent, 1e-3) << "worst tangent difference " << worstTangent;
   hair::destroySimulation(context, simulation);
@@ -50,21 +54,23 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
 TEST_F(GpuTest, TrajectoriesMatchTheDoublePrecisionReference) {
   hair::Scene scene = hair::defaultScene();
   hair::StrandSet set = smallDefaultSet(scene, 256);
-  hair::Simulation simulation = hair::createSimulation(context, set, true);
+  hair::Simulation simulation = simulationFor(context, scene, set);
   hair::ReferenceState reference = hair::referenceInitialState(set);
   auto errors = [&] {
     std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
     std::vector<double> relative;
     for (size_t i = 0; i < positions.size(); ++i)
-      relative.push_back(glm::length(glm::dvec3(positions[i]) - reference.positions[i]) / scene.emitter.lengthMeters);
+      relative.push_back(glm::length(glm::dvec3(positions[i]) - reference.positions[i]) / scene.strands.lengthMeters);
     std::sort(relative.begin(), relative.end());
     return relative;
   };
   for (uint64_t frame = 0; frame < 60; ++frame) {
     std::vector<hair::StepInput> steps = hair::frameSteps(scene, frame);
     stepOnGpu(context, simulation, steps);
-    for (const hair::StepInput& step : steps) hair::referenceStep(reference, set, step, true);
-    if (frame + 1 == 6) EXPECT_LT(errors().back(), 1e-4) << "after 0.1 s";
+    for (const hair::StepInput& step : steps) hair::referenceStep(reference, set, step, scene.colliders);
+    if (frame + 1 == 6) {
+      EXPECT_LT(errors().back(), 1e-4) << "after 0.1 s";
+    }
   }
   std::vector<double> relative = errors();
   std::printf("after 1 s: median %.3g, 90th %.3g, max %.3g of the length\n", relative[relative.size() / 2], relative[relative.size() * 9 / 10], relative.back());
@@ -80,7 +86,7 @@ TEST_F(GpuTest, SegmentLengthsArePreservedEveryStep) {
   scene.solver.frameSeconds = 1.0 / 240.0;
   scene.solver.substeps = 1;
   hair::StrandSet set = smallDefaultSet(scene, 256);
-  hair::Simulation simulation = hair::createSimulation(context, set, true);
+  hair::Simulation simulation = simulationFor(context, scene, set);
   double worst = 0.0;
   for (uint64_t frame = 0; frame < 240; ++frame) {
     stepOnGpu(context, simulation, hair::frameSteps(scene, frame));
@@ -97,7 +103,7 @@ TEST_F(GpuTest, SegmentLengthsArePreservedEveryStep) {
 TEST_F(GpuTest, OneSegmentStrandSwingsWithThePendulumPeriod) {
   const double length = 0.2, angle = glm::radians(30.0);
   Pendulum pendulum = makePendulum(length, angle, 1.0 / 60.0, 16);
-  hair::Simulation simulation = hair::createSimulation(context, pendulum.set, false);
+  hair::Simulation simulation = simulationFor(context, pendulum.scene, pendulum.set);
   std::vector<double> x;
   for (uint64_t frame = 0; frame < 360; ++frame) {
     stepOnGpu(context, simulation, hair::frameSteps(pendulum.scene, frame));
@@ -114,7 +120,7 @@ TEST_F(GpuTest, OneSegmentStrandSwingsWithThePendulumPeriod) {
 TEST_F(GpuTest, RootsFollowTheHead) {
   hair::Scene scene = hair::defaultScene();
   hair::StrandSet set = smallDefaultSet(scene, 64);
-  hair::Simulation simulation = hair::createSimulation(context, set, true);
+  hair::Simulation simulation = simulationFor(context, scene, set);
   for (uint64_t frame = 0; frame < 30; ++frame) stepOnGpu(context, simulation, hair::frameSteps(scene, frame));
   std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
   glm::dmat4 head = hair::headTransform(scene, 30 * scene.solver.frameSeconds);
@@ -124,6 +130,30 @@ TEST_F(GpuTest, RootsFollowTheHead) {
     worst = std::max(worst, glm::length(glm::dvec3(positions[strand.firstParticle]) - expected));
   }
   EXPECT_LT(worst, 1e-6);
+  hair::destroySimulation(context, simulation);
+}
+
+} // namespace
+
+namespace {
+
+using namespace test;
+
+// On the GPU too, no free particle ends a frame inside the head's collider sphere.
+TEST_F(GpuTest, NoParticleEndsInsideTheCollider) {
+  hair::Scene scene = hair::defaultScene();
+  hair::StrandSet set = smallDefaultSet(scene, 256);
+  hair::Simulation simulation = simulationFor(context, scene, set);
+  double deepest = 0.0;
+  for (uint64_t frame = 0; frame < 60; ++frame) {
+    stepOnGpu(context, simulation, hair::frameSteps(scene, frame));
+    std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
+    glm::dvec3 centre = glm::dvec3(hair::headTransform(scene, (frame + 1) * scene.solver.frameSeconds)[3]);
+    for (const gpu::Strand& strand : set.strands)
+      for (uint32_t i = 1; i < strand.particleCount; ++i)
+        deepest = std::max(deepest, scene.colliders[0].radiusMeters - glm::length(glm::dvec3(positions[strand.firstParticle + i]) - centre));
+  }
+  EXPECT_LT(deepest, 1e-6) << "deepest penetration " << deepest << " m";
   hair::destroySimulation(context, simulation);
 }
 

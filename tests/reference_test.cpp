@@ -16,7 +16,7 @@ double referencePendulumPeriod(double length, double angle, uint32_t substeps) {
   std::vector<double> x;
   for (uint64_t frame = 0; frame < 360; ++frame) { // 6 s, about 6.5 periods
     for (const hair::StepInput& step : hair::frameSteps(pendulum.scene, frame))
-      hair::referenceStep(state, pendulum.set, step, false);
+      hair::referenceStep(state, pendulum.set, step, {});
     x.push_back(state.positions[1].x);
   }
   return measuredPeriod(x, pendulum.scene.solver.frameSeconds);
@@ -38,13 +38,13 @@ TEST(Reference, OneSegmentStrandSwingsWithThePendulumPeriod) {
 // Follow-the-leader keeps every segment at its rest length by construction, collisions included.
 TEST(Reference, SegmentLengthsArePreservedToDoubleRounding) {
   hair::Scene scene = hair::defaultScene();
-  scene.emitter.strandCount = 64;
-  hair::StrandSet set = hair::growSphereCap(scene.emitter, scene.head, hair::headTransform(scene, 0.0));
+  scene.strands.count = 64;
+  hair::StrandSet set = hair::growSphereCap(scene.strands, scene.head.radiusMeters, hair::headTransform(scene, 0.0));
   hair::ReferenceState state = hair::referenceInitialState(set);
   double worst = 0.0;
   for (uint64_t frame = 0; frame < 120; ++frame)
     for (const hair::StepInput& step : hair::frameSteps(scene, frame)) {
-      hair::referenceStep(state, set, step, true);
+      hair::referenceStep(state, set, step, scene.colliders);
       worst = std::max(worst, maxStretch(state.positions, set));
     }
   EXPECT_LT(worst, 1e-12);
@@ -53,16 +53,18 @@ TEST(Reference, SegmentLengthsArePreservedToDoubleRounding) {
 // No free particle ends a step inside the collider (the projection inside the sweep).
 TEST(Reference, NoParticleEndsInsideTheHeadSphere) {
   hair::Scene scene = hair::defaultScene();
-  scene.emitter.strandCount = 128;
-  hair::StrandSet set = hair::growSphereCap(scene.emitter, scene.head, hair::headTransform(scene, 0.0));
+  scene.strands.count = 128;
+  hair::StrandSet set = hair::growSphereCap(scene.strands, scene.head.radiusMeters, hair::headTransform(scene, 0.0));
   hair::ReferenceState state = hair::referenceInitialState(set);
   double deepest = 0.0;
   for (uint64_t frame = 0; frame < 120; ++frame)
     for (const hair::StepInput& step : hair::frameSteps(scene, frame)) {
-      hair::referenceStep(state, set, step, true);
+      hair::referenceStep(state, set, step, scene.colliders);
       for (const gpu::Strand& strand : set.strands)
         for (uint32_t i = 1; i < strand.particleCount; ++i) {
-          double depth = step.colliderRadius - glm::length(state.positions[strand.firstParticle + i] - step.colliderCentre);
+          glm::dvec3 centre = glm::dvec3(step.headTransform[3]); // the collider is centred on the head
+          double radius = double(float(scene.colliders[0].radiusMeters));
+          double depth = radius - glm::length(state.positions[strand.firstParticle + i] - centre);
           deepest = std::max(deepest, depth);
         }
     }
@@ -72,12 +74,12 @@ TEST(Reference, NoParticleEndsInsideTheHeadSphere) {
 // Without the collider, strands fall through: the collision test above is not vacuous.
 TEST(Reference, WithoutTheColliderStrandsFallThroughTheHead) {
   hair::Scene scene = hair::defaultScene();
-  scene.emitter.strandCount = 128;
-  hair::StrandSet set = hair::growSphereCap(scene.emitter, scene.head, hair::headTransform(scene, 0.0));
+  scene.strands.count = 128;
+  hair::StrandSet set = hair::growSphereCap(scene.strands, scene.head.radiusMeters, hair::headTransform(scene, 0.0));
   hair::ReferenceState state = hair::referenceInitialState(set);
   uint32_t inside = 0;
   for (uint64_t frame = 0; frame < 60; ++frame)
-    for (const hair::StepInput& step : hair::frameSteps(scene, frame)) hair::referenceStep(state, set, step, false);
+    for (const hair::StepInput& step : hair::frameSteps(scene, frame)) hair::referenceStep(state, set, step, {});
   glm::dvec3 centre = glm::dvec3(hair::headTransform(scene, 1.0)[3]);
   for (const glm::dvec3& p : state.positions) inside += glm::length(p - centre) < scene.head.radiusMeters * 0.99;
   EXPECT_GT(inside, 100u);
@@ -86,11 +88,11 @@ TEST(Reference, WithoutTheColliderStrandsFallThroughTheHead) {
 // The default scene has the stated shape: counts, lengths, roots on the head, pinned roots.
 TEST(Emitter, SphereCapGrowsTheStatedStrands) {
   hair::Scene scene = hair::defaultScene();
-  hair::StrandSet set = hair::growSphereCap(scene.emitter, scene.head, glm::dmat4(1.0));
+  hair::StrandSet set = hair::growSphereCap(scene.strands, scene.head.radiusMeters, glm::dmat4(1.0));
   ASSERT_EQ(set.strandCount(), 6000u);
   ASSERT_EQ(set.particleCount(), 6000u * 16u);
-  glm::dvec3 axis = glm::normalize(scene.emitter.axis);
-  double minCos = std::cos(glm::radians(scene.emitter.capAngleDegrees));
+  glm::dvec3 axis = glm::normalize(scene.strands.regionAxis);
+  double minCos = std::cos(glm::radians(scene.strands.regionAngleDegrees));
   for (const gpu::Strand& strand : set.strands) {
     glm::dvec3 root = glm::dvec3(set.positions[strand.firstParticle]);
     EXPECT_NEAR(glm::length(root), scene.head.radiusMeters, 1e-6);
@@ -98,7 +100,7 @@ TEST(Emitter, SphereCapGrowsTheStatedStrands) {
     EXPECT_EQ(set.positions[strand.firstParticle].w, 0.0f);
     double length = 0.0;
     for (uint32_t i = 1; i < strand.particleCount; ++i) length += set.restLengths[strand.firstParticle + i];
-    EXPECT_NEAR(length, scene.emitter.lengthMeters, 1e-6);
+    EXPECT_NEAR(length, scene.strands.lengthMeters, 1e-6);
   }
 }
 

@@ -1,13 +1,16 @@
 // The default scene rendered offscreen against tests/reference/default.png.
 //
-// Refresh the reference (after an intended visual change; look at it first):
+// Refresh the references (after an intended visual change; look at them first):
 //   make reference
-// which runs: strands render --width 480 --height 270 --frames 90 --out tests/reference/default.png
+// which runs strands render --width 480 --height 270 --frames 90 for the default and Sintel scenes.
 #include "support.h"
 
 #include "app.h"
 
+#include "hair/scene_file.h"
+
 #include <algorithm>
+#include <fstream>
 
 namespace {
 
@@ -33,37 +36,65 @@ ImageDifference compare(const vk::Rgba8Image& a, const vk::Rgba8Image& b) {
   return difference;
 }
 
-// Tolerance: the mean difference under 1 level and under 0.5% of pixels off by more than 32 levels.
-// The same device and driver reproduce the image exactly; the margin is for other CPUs' rounding
-// under lavapipe, which moves a few strand edges.
-TEST(Render, DefaultSceneMatchesTheReferenceImage) {
+vk::Rgba8Image renderScene(const hair::Scene& scene) {
   vk::resetValidationMessageCount();
   app::AppOptions options;
   options.context.validate = true;
-  options.scene = hair::defaultScene();
+  options.scene = scene;
   options.scene.width = 480;
   options.scene.height = 270;
   app::App app;
   std::string error;
-  ASSERT_TRUE(app::createApp(app, options, error)) << error;
+  EXPECT_EQ(app::createApp(app, options, error), app::Created::Ok) << error;
   vk::Rgba8Image image = app::renderOffscreen(app, 90);
   app::destroyApp(app);
   EXPECT_EQ(vk::validationMessageCount(), 0u);
+  return image;
+}
 
+// Tolerance: the mean difference under 1 level and under 0.5% of pixels off by more than 32 levels.
+// The same device and driver reproduce the image exactly; the margin is for other CPUs' rounding
+// under lavapipe, which moves a few strand edges.
+void expectMatchesReference(const vk::Rgba8Image& image, const std::string& name) {
   vk::Rgba8Image reference;
-  ASSERT_TRUE(vk::readPng(std::string(STRANDS_REFERENCE_DIR) + "/default.png", reference, error)) << error;
+  std::string error;
+  ASSERT_TRUE(vk::readPng(std::string(STRANDS_REFERENCE_DIR) + "/" + name + ".png", reference, error)) << error;
   ASSERT_EQ(image.width, reference.width);
   ASSERT_EQ(image.height, reference.height);
   ImageDifference difference = compare(image, reference);
-  std::string actual = std::string(STRANDS_TEST_OUTPUT_DIR) + "/default_actual.png";
+  std::string actual = std::string(STRANDS_TEST_OUTPUT_DIR) + "/" + name + "_actual.png";
   vk::writePng(actual, image, error);
   EXPECT_LT(difference.meanLevels, 1.0) << "see " << actual;
   EXPECT_LT(difference.fractionAbove32, 0.005) << "see " << actual;
+  std::printf("%s: mean difference %.3f levels, %.4f%% of pixels over 32, max %d\n", name.c_str(),
+              difference.meanLevels, 100.0 * difference.fractionAbove32, difference.maxLevels);
+}
 
-  // The image is not blank: hair covers a good part of it and differs from the background.
+// The share of pixels that differ from the background clear colour (41, 43, 48).
+double coverage(const vk::Rgba8Image& image) {
   size_t lit = 0;
   for (size_t i = 0; i < image.texels.size(); i += 4) lit += std::abs(int(image.texels[i]) - 41) > 20;
-  EXPECT_GT(double(lit) / (image.width * image.height), 0.1);
+  return double(lit) / (double(image.width) * image.height);
+}
+
+TEST(Render, DefaultSceneMatchesTheReferenceImage) {
+  vk::Rgba8Image image = renderScene(hair::defaultScene());
+  expectMatchesReference(image, "default");
+  EXPECT_GT(coverage(image), 0.1); // not blank: the hair covers a good part of the frame
+}
+
+// The Sintel asset (TressFX hair on a glTF head, in centimetres): hair on the head, at the right
+// place and scale, as the reference shows.
+TEST(Render, SintelSceneMatchesTheReferenceImage) {
+  std::string scenePath = std::string(STRANDS_SCENE_DIR) + "/sintel.json";
+  hair::Scene scene;
+  std::string error;
+  ASSERT_TRUE(hair::loadScene(scenePath, scene, error)) << error;
+  if (!std::ifstream(hair::resolvePath(scene, scene.strands.file)).good())
+    GTEST_SKIP() << "../shared/assets/sintel_lite is absent next to this checkout: " << hair::resolvePath(scene, scene.strands.file);
+  vk::Rgba8Image image = renderScene(scene);
+  expectMatchesReference(image, "sintel");
+  EXPECT_GT(coverage(image), 0.2);
 }
 
 } // namespace

@@ -84,8 +84,8 @@ namespace test {
 
 Pendulum makePendulum(double lengthMeters, double angleRadians, double frameSeconds, uint32_t substeps) {
   Pendulum pendulum;
-  pendulum.scene.head.collide = false;
-  pendulum.scene.motion.animate = false;
+  pendulum.scene.colliders.clear();
+  pendulum.scene.motion.kind = hair::AnimationKind::None;
   pendulum.scene.solver.frameSeconds = frameSeconds;
   pendulum.scene.solver.substeps = substeps;
   glm::dvec3 tip(lengthMeters * std::sin(angleRadians), -lengthMeters * std::cos(angleRadians), 0.0);

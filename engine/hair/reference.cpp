@@ -58,7 +58,8 @@ ReferenceState referenceInitialState(const StrandSet& set) {
   return state;
 }
 
-void referenceStep(ReferenceState& state, const StrandSet& set, const StepInput& step, bool collide) {
+void referenceStep(ReferenceState& state, const StrandSet& set, const StepInput& step,
+                   const std::vector<SphereCollider>& colliders) {
   double dt = step.dtSeconds;
   glm::dmat3 rotation = glm::dmat3(step.headTransform);
   for (const gpu::Strand& strand : set.strands) {
@@ -77,7 +78,11 @@ void referenceStep(ReferenceState& state, const StrandSet& set, const StepInput&
       dvec3 predicted = x + dt * state.velocities[k] + dt * dt * step.gravity;
       double len = set.restLengths[k];
       dvec3 q = leader + len * safeNormalize(predicted - leader, direction);
-      if (collide) q = collideSphere(leader, q, len, step.colliderCentre, step.colliderRadius);
+      for (const SphereCollider& collider : colliders) {
+        // The same inputs the GPU gets (float), stepped in double.
+        dvec3 centre = dvec3(step.headTransform * glm::dvec4(dvec3(glm::vec3(collider.centre)), 1.0));
+        q = collideSphere(leader, q, len, centre, double(float(collider.radiusMeters)));
+      }
       dvec3 correction = q - predicted;
       if (i >= 2) state.velocities[k - 1] = (leader - leaderOld) / dt - step.damping * correction / dt;
       state.positions[k] = q;

@@ -17,6 +17,8 @@ struct ReferenceState {
 };
 
 ReferenceState referenceInitialState(const StrandSet& set);
-void referenceStep(ReferenceState& state, const StrandSet& set, const StepInput& step, bool collide);
+// One substep; `colliders` (head space) move with the step's head transform, as on the GPU.
+void referenceStep(ReferenceState& state, const StrandSet& set, const StepInput& step,
+                   const std::vector<SphereCollider>& colliders);
 
 } // namespace hair

@@ -16,13 +16,14 @@ constexpr VkFormat kDepthFormat = VK_FORMAT_D32_SFLOAT;
 gpu::Material materialBlock(const Scene& scene) {
   const MaterialSettings& m = scene.material;
   gpu::Material block = {};
-  block.lightDirection = glm::vec4(glm::normalize(glm::vec3(m.lightDirection)), 0.0f);
-  block.lightColor = glm::vec4(glm::vec3(m.lightColor), float(m.lightIntensity));
+  const Light& light = scene.light;
+  block.lightDirection = glm::vec4(glm::normalize(glm::vec3(light.direction)), 0.0f);
+  block.lightColor = glm::vec4(glm::vec3(light.color), float(light.intensity));
   block.diffuseColor = glm::vec4(glm::vec3(m.diffuseColor), float(m.diffuseScale));
   block.specularColor1 = glm::vec4(glm::vec3(m.specularColor1), float(m.shininess1));
   block.specularColor2 = glm::vec4(glm::vec3(m.specularColor2), float(m.shininess2));
-  block.params = glm::vec4(float(m.diffuseBias), float(m.textureRepeat), float(m.ambient), 0.0f);
-  block.headColor = glm::vec4(glm::vec3(m.headColor), 1.0f);
+  block.params = glm::vec4(float(m.diffuseBias), float(m.textureRepeat), float(light.ambient), 0.0f);
+  block.headColor = glm::vec4(glm::vec3(scene.head.color), 1.0f);
   return block;
 }
 
@@ -40,67 +41,104 @@ RenderTarget createTarget(const vk::Context& context, uint32_t width, uint32_t h
   return target;
 }
 
-void createPipelines(const vk::Context& context, StrandRenderer& renderer) {
-  VkShaderStageFlags vertexGeometry = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_GEOMETRY_BIT;
-  VkShaderStageFlags graphics = vertexGeometry | VK_SHADER_STAGE_FRAGMENT_BIT;
-  renderer.setLayout = vk::createPushDescriptorLayout(context, {
-      {gpu::kBindingRenderPositions, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_SHADER_STAGE_VERTEX_BIT},
-      {gpu::kBindingRenderTangents, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_SHADER_STAGE_VERTEX_BIT},
-      {gpu::kBindingRenderAttributes, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, VK_SHADER_STAGE_VERTEX_BIT},
-      {gpu::kBindingMaterial, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, VK_SHADER_STAGE_FRAGMENT_BIT},
-      {gpu::kBindingStrandTexture, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, VK_SHADER_STAGE_FRAGMENT_BIT},
-      {gpu::kBindingBaseTexture, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, VK_SHADER_STAGE_FRAGMENT_BIT},
-  });
-  renderer.layout = vk::createPipelineLayout(context, renderer.setLayout, graphics, 128);
-
-  vk::GraphicsPipelineDesc strands;
-  strands.vertex = vk::loadShader(context, "strands.vert");
-  strands.geometry = vk::loadShader(context, "strands.geom");
-  strands.fragment = vk::loadShader(context, "strands.frag");
-  strands.topology = VK_PRIMITIVE_TOPOLOGY_LINE_LIST;
-  strands.colorFormat = kColorFormat;
-  strands.depthFormat = kDepthFormat;
-  strands.samples = renderer.target.samples;
-  renderer.strandPipeline = vk::createGraphicsPipeline(context, renderer.layout, strands);
-
-  vk::GraphicsPipelineDesc head = strands;
-  head.vertex = vk::loadShader(context, "head.vert");
-  head.geometry = VK_NULL_HANDLE;
-  head.fragment = vk::loadShader(context, "head.frag");
-  head.topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
-  head.cullMode = VK_CULL_MODE_BACK_BIT;
-  renderer.headPipeline = vk::createGraphicsPipeline(context, renderer.layout, head);
-
-  for (VkShaderModule module : {strands.vertex, strands.geometry, strands.fragment, head.vertex, head.fragment})
+VkPipeline createStrandPipeline(const vk::Context& context, const StrandRenderer& renderer, bool secondaryLobe) {
+  vk::GraphicsPipelineDesc desc;
+  desc.vertex = vk::loadShader(context, "strands.vert");
+  desc.geometry = vk::loadShader(context, "strands.geom");
+  desc.fragment = vk::loadShader(context, "strands.frag");
+  desc.constants.set(gpu::kSpecSecondaryLobe, secondaryLobe ? 1 : 0);
+  desc.topology = VK_PRIMITIVE_TOPOLOGY_LINE_LIST;
+  desc.colorFormat = kColorFormat;
+  desc.depthFormat = kDepthFormat;
+  desc.samples = renderer.target.samples;
+  VkPipeline pipeline = vk::createGraphicsPipeline(context, renderer.layout, desc);
+  for (VkShaderModule module : {desc.vertex, desc.geometry, desc.fragment})
     vkDestroyShaderModule(context.device, module, nullptr);
+  return pipeline;
+}
+
+VkPipeline createHeadPipeline(const vk::Context& context, const StrandRenderer& renderer, HeadShape shape) {
+  vk::GraphicsPipelineDesc desc;
+  desc.vertex = vk::loadShader(context, shape == HeadShape::Mesh ? "mesh.vert" : "head.vert");
+  desc.fragment = vk::loadShader(context, "head.frag");
+  desc.colorFormat = kColorFormat;
+  desc.depthFormat = kDepthFormat;
+  desc.samples = renderer.target.samples;
+  VkPipeline pipeline = vk::createGraphicsPipeline(context, renderer.layout, desc);
+  vkDestroyShaderModule(context.device, desc.vertex, nullptr);
+  vkDestroyShaderModule(context.device, desc.fragment, nullptr);
+  return pipeline;
+}
+
+void createPipelines(const vk::Context& context, const FramePlan& plan, StrandRenderer& renderer) {
+  VkShaderStageFlags graphics =
+      VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_GEOMETRY_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
+  VkShaderStageFlags vertex = VK_SHADER_STAGE_VERTEX_BIT, fragment = VK_SHADER_STAGE_FRAGMENT_BIT;
+  const VkDescriptorType storage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+  const VkDescriptorType sampled = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+  std::vector<vk::DescriptorBinding> bindings = {{gpu::kBindingMaterial, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, fragment}};
+  if (plan.drawStrands) {
+    bindings.push_back({gpu::kBindingRenderPositions, storage, vertex});
+    bindings.push_back({gpu::kBindingRenderTangents, storage, vertex});
+    bindings.push_back({gpu::kBindingRenderAttributes, storage, vertex});
+    bindings.push_back({gpu::kBindingStrandTexture, sampled, fragment});
+    bindings.push_back({gpu::kBindingBaseTexture, sampled, fragment});
+  }
+  if (plan.head == HeadShape::Mesh) {
+    bindings.push_back({gpu::kBindingMeshPositions, storage, vertex});
+    bindings.push_back({gpu::kBindingMeshNormals, storage, vertex});
+  }
+  renderer.setLayout = vk::createPushDescriptorLayout(context, bindings);
+  renderer.layout = vk::createPipelineLayout(context, renderer.setLayout, graphics, 128);
+  if (plan.drawStrands) renderer.strandPipeline = createStrandPipeline(context, renderer, plan.secondaryLobe);
+  if (plan.head != HeadShape::None) renderer.headPipeline = createHeadPipeline(context, renderer, plan.head);
+}
+
+vk::Buffer uploadPlanned(const vk::Context& context, const FramePlan& plan, const char* name, VkBufferUsageFlags usage,
+                         const void* data) {
+  if (!plan.hasBuffer(name)) return vk::Buffer{};
+  vk::Buffer buffer = vk::createDeviceBuffer(context, plan.bufferBytes(name), usage);
+  vk::uploadBuffer(context, buffer, data, plan.bufferBytes(name));
+  return buffer;
+}
+
+std::vector<glm::vec4> asVec4(const std::vector<glm::vec3>& values) {
+  std::vector<glm::vec4> result;
+  for (const glm::vec3& value : values)
+    result.push_back(glm::vec4(value, 0.0f));
+  return result;
 }
 
 } // namespace
 
-StrandRenderer createRenderer(const vk::Context& context, const StrandSet& set, const Scene& scene,
-                              uint32_t width, uint32_t height) {
+StrandRenderer createRenderer(const vk::Context& context, const FramePlan& plan, const StrandSet& set,
+                              const Mesh& headMesh, const Scene& scene) {
   StrandRenderer renderer;
   renderer.strandCount = set.strandCount();
+  renderer.head = plan.head;
+  const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
   std::vector<uint32_t> indices = segmentIndices(set);
   renderer.indexCount = uint32_t(indices.size());
-  renderer.indices = vk::createDeviceBuffer(context, indices.size() * sizeof(uint32_t), VK_BUFFER_USAGE_INDEX_BUFFER_BIT);
-  vk::uploadBuffer(context, renderer.indices, indices.data(), indices.size() * sizeof(uint32_t));
-  size_t attributeBytes = set.attributes.size() * sizeof(gpu::ParticleAttributes);
-  renderer.attributes = vk::createDeviceBuffer(context, attributeBytes, VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
-  vk::uploadBuffer(context, renderer.attributes, set.attributes.data(), attributeBytes);
+  renderer.indices = uploadPlanned(context, plan, "segment_indices", VK_BUFFER_USAGE_INDEX_BUFFER_BIT, indices.data());
+  renderer.attributes = uploadPlanned(context, plan, "attributes", storage, set.attributes.data());
   gpu::Material material = materialBlock(scene);
-  renderer.material = vk::createDeviceBuffer(context, sizeof(material), VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT);
-  vk::uploadBuffer(context, renderer.material, &material, sizeof(material));
+  renderer.material = uploadPlanned(context, plan, "material", VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, &material);
+  renderer.meshIndexCount = plan.headIndexCount;
+  renderer.meshPositions = uploadPlanned(context, plan, "mesh_positions", storage, asVec4(headMesh.positions).data());
+  renderer.meshNormals = uploadPlanned(context, plan, "mesh_normals", storage, asVec4(headMesh.normals).data());
+  renderer.meshIndices =
+      uploadPlanned(context, plan, "mesh_indices", VK_BUFFER_USAGE_INDEX_BUFFER_BIT, headMesh.indices.data());
 
+  if (plan.drawStrands) {
   VkImageUsageFlags sampled = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
   renderer.strandTexture = vk::createImage(context, kTextureSize, kTextureSize, kColorFormat, sampled);
   renderer.baseTexture = vk::createImage(context, kTextureSize, kTextureSize, kColorFormat, sampled);
   vk::uploadImageRgba8(context, renderer.strandTexture, makeStrandTexture(scene.material).data());
   vk::uploadImageRgba8(context, renderer.baseTexture, makeBaseTexture(scene.material).data());
   renderer.sampler = vk::createLinearRepeatSampler(context);
-
-  renderer.target = createTarget(context, width, height);
-  createPipelines(context, renderer);
+  }
+  renderer.target = createTarget(context, scene.width, scene.height);
+  createPipelines(context, plan, renderer);
   return renderer;
 }
 
@@ -111,11 +149,11 @@ void destroyRenderer(const vk::Context& context, StrandRenderer& renderer) {
   vkDestroyDescriptorSetLayout(context.device, renderer.setLayout, nullptr);
   vkDestroySampler(context.device, renderer.sampler, nullptr);
   for (vk::Image* image : {&renderer.strandTexture, &renderer.baseTexture, &renderer.target.resolved,
-                           &renderer.target.depth})
-    vk::destroyImage(context, *image);
-  if (renderer.target.color.image) vk::destroyImage(context, renderer.target.color);
-  for (vk::Buffer* buffer : {&renderer.indices, &renderer.attributes, &renderer.material})
-    vk::destroyBuffer(context, *buffer);
+                           &renderer.target.depth, &renderer.target.color})
+    if (image->image) vk::destroyImage(context, *image);
+  for (vk::Buffer* buffer : {&renderer.indices, &renderer.attributes, &renderer.material, &renderer.meshPositions,
+                             &renderer.meshNormals, &renderer.meshIndices})
+    if (buffer->buffer) vk::destroyBuffer(context, *buffer);
   renderer = StrandRenderer{};
 }
 
@@ -182,34 +220,27 @@ void beginTarget(VkCommandBuffer cmd, const RenderTarget& target) {
 
 } // namespace
 
-void recordRender(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
-                  const Simulation& simulation, const Scene& scene, const View& view,
-                  const glm::dmat4& headToWorld) {
-  beginTarget(cmd, renderer.target);
-  VkDescriptorBufferInfo buffers[] = {{simulation.positions.buffer, 0, VK_WHOLE_SIZE},
-                                      {simulation.tangents.buffer, 0, VK_WHOLE_SIZE},
-                                      {renderer.attributes.buffer, 0, VK_WHOLE_SIZE},
-                                      {renderer.material.buffer, 0, VK_WHOLE_SIZE}};
-  VkDescriptorImageInfo images[] = {
-      {renderer.sampler, renderer.strandTexture.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
-      {renderer.sampler, renderer.baseTexture.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL}};
-  VkWriteDescriptorSet writes[] = {vk::storageBufferWrite(gpu::kBindingRenderPositions, &buffers[0]),
-                                   vk::storageBufferWrite(gpu::kBindingRenderTangents, &buffers[1]),
-                                   vk::storageBufferWrite(gpu::kBindingRenderAttributes, &buffers[2]),
-                                   vk::uniformBufferWrite(gpu::kBindingMaterial, &buffers[3]),
-                                   vk::sampledImageWrite(gpu::kBindingStrandTexture, &images[0]),
-                                   vk::sampledImageWrite(gpu::kBindingBaseTexture, &images[1])};
-  context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, renderer.layout, 0, 6, writes);
-  VkShaderStageFlags stages = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_GEOMETRY_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
+namespace {
 
+void drawHead(VkCommandBuffer cmd, const StrandRenderer& renderer, const Scene& scene, const View& view,
+              const glm::dmat4& headToWorld, VkShaderStageFlags stages) {
   gpu::HeadDrawParams head = {};
   head.viewProjection = view.viewProjection;
-  head.model = glm::mat4(glm::scale(headToWorld, glm::dvec3(scene.head.radiusMeters)));
+  glm::dmat4 model = renderer.head == HeadShape::Sphere ? glm::scale(headToWorld, glm::dvec3(scene.head.radiusMeters))
+                                                        : headToWorld; // mesh vertices are in head space
+  head.model = glm::mat4(model);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, renderer.headPipeline);
   vkCmdPushConstants(cmd, renderer.layout, stages, 0, sizeof(head), &head);
+  if (renderer.head == HeadShape::Sphere) {
   vkCmdDraw(cmd, gpu::kHeadStacks * gpu::kHeadSlices * 6, 1, 0, 0);
+  } else {
+    vkCmdBindIndexBuffer(cmd, renderer.meshIndices.buffer, 0, VK_INDEX_TYPE_UINT32);
+    vkCmdDrawIndexed(cmd, renderer.meshIndexCount, 1, 0, 0, 0);
+  }
+}
 
-  if (renderer.indexCount > 0) {
+void drawStrands(VkCommandBuffer cmd, const StrandRenderer& renderer, const Scene& scene, const View& view,
+                 VkShaderStageFlags stages) {
     gpu::DrawParams draw = {};
     draw.viewProjection = view.viewProjection;
     draw.eye = glm::vec4(glm::vec3(view.eye), 1.0f);
@@ -220,6 +251,41 @@ void recordRender(VkCommandBuffer cmd, const vk::Context& context, const StrandR
     vkCmdBindIndexBuffer(cmd, renderer.indices.buffer, 0, VK_INDEX_TYPE_UINT32);
     vkCmdDrawIndexed(cmd, renderer.indexCount, 1, 0, 0, 0);
   }
+
+void pushDescriptors(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
+                     const Simulation& simulation) {
+  VkDescriptorBufferInfo buffers[] = {
+      {simulation.positions.buffer, 0, VK_WHOLE_SIZE},   {simulation.tangents.buffer, 0, VK_WHOLE_SIZE},
+      {renderer.attributes.buffer, 0, VK_WHOLE_SIZE},    {renderer.material.buffer, 0, VK_WHOLE_SIZE},
+      {renderer.meshPositions.buffer, 0, VK_WHOLE_SIZE}, {renderer.meshNormals.buffer, 0, VK_WHOLE_SIZE}};
+  VkDescriptorImageInfo images[] = {
+      {renderer.sampler, renderer.strandTexture.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
+      {renderer.sampler, renderer.baseTexture.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL}};
+  std::vector<VkWriteDescriptorSet> writes = {vk::uniformBufferWrite(gpu::kBindingMaterial, &buffers[3])};
+  if (renderer.strandPipeline) {
+    writes.push_back(vk::storageBufferWrite(gpu::kBindingRenderPositions, &buffers[0]));
+    writes.push_back(vk::storageBufferWrite(gpu::kBindingRenderTangents, &buffers[1]));
+    writes.push_back(vk::storageBufferWrite(gpu::kBindingRenderAttributes, &buffers[2]));
+    writes.push_back(vk::sampledImageWrite(gpu::kBindingStrandTexture, &images[0]));
+    writes.push_back(vk::sampledImageWrite(gpu::kBindingBaseTexture, &images[1]));
+  }
+  if (renderer.head == HeadShape::Mesh) {
+    writes.push_back(vk::storageBufferWrite(gpu::kBindingMeshPositions, &buffers[4]));
+    writes.push_back(vk::storageBufferWrite(gpu::kBindingMeshNormals, &buffers[5]));
+  }
+  context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, renderer.layout, 0, uint32_t(writes.size()),
+                               writes.data());
+}
+
+} // namespace
+
+void recordRender(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
+                  const Simulation& simulation, const Scene& scene, const View& view, const glm::dmat4& headToWorld) {
+  beginTarget(cmd, renderer.target);
+  pushDescriptors(cmd, context, renderer, simulation);
+  VkShaderStageFlags stages = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_GEOMETRY_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
+  if (renderer.headPipeline) drawHead(cmd, renderer, scene, view, headToWorld, stages);
+  if (renderer.strandPipeline) drawStrands(cmd, renderer, scene, view, stages);
   vkCmdEndRendering(cmd);
   // The resolved image is copied to the host or blitted to the swapchain next.
   vk::imageBarrier(cmd, renderer.target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT,

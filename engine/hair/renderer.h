@@ -1,7 +1,10 @@
-// The strand renderer: the head sphere drawn opaque, then every segment of the simulation's buffers
-// expanded into a camera-facing quad by the geometry shader and shaded with Scheuermann's model,
-// into an MSAA target (where the device offers it) resolved to an RGBA8 image ready to copy.
+// The strand renderer: the head (a procedural sphere or a glTF mesh) drawn opaque, then every
+// segment of the simulation's buffers expanded into a camera-facing quad by the geometry shader and
+// shaded with Scheuermann's model, into an MSAA target (where the device offers it) resolved to an
+// RGBA8 image ready to copy. Its pipelines and buffers are the plan's.
 #pragma once
+#include "mesh.h"
+#include "plan.h"
 #include "scene.h"
 #include "simulation.h"
 #include "strands.h"
@@ -22,7 +25,12 @@ struct StrandRenderer {
   VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
   VkPipelineLayout layout = VK_NULL_HANDLE; // shared by both pipelines
   VkPipeline strandPipeline = VK_NULL_HANDLE;
-  VkPipeline headPipeline = VK_NULL_HANDLE;
+  VkPipeline headPipeline = VK_NULL_HANDLE; // sphere or mesh, per the plan
+  vk::Buffer meshPositions;
+  vk::Buffer meshNormals;
+  vk::Buffer meshIndices;
+  uint32_t meshIndexCount = 0;
+  HeadShape head = HeadShape::None;
   vk::Buffer indices;
   vk::Buffer attributes;
   vk::Buffer material;
@@ -34,8 +42,8 @@ struct StrandRenderer {
   RenderTarget target;
 };
 
-StrandRenderer createRenderer(const vk::Context& context, const StrandSet& set, const Scene& scene,
-                              uint32_t width, uint32_t height);
+StrandRenderer createRenderer(const vk::Context& context, const FramePlan& plan, const StrandSet& set,
+                              const Mesh& headMesh, const Scene& scene);
 void destroyRenderer(const vk::Context& context, StrandRenderer& renderer);
 
 // The camera's view-projection (Vulkan clip space: y down, depth 0..1) for an image of this size.

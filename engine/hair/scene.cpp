@@ -1,19 +1,57 @@
-// The default scene and the head's motion.
+// The default scene, transforms and the head's motion.
 #include "scene.h"
 
 #include <glm/gtc/matrix_transform.hpp>
+#include <glm/gtc/quaternion.hpp>
 
 #include <cmath>
 
 namespace hair {
+namespace {
 
-Scene defaultScene() { return Scene{}; }
+glm::dquat rotation(const glm::dvec3& degrees) {
+  glm::dvec3 radians = glm::radians(degrees);
+  return glm::angleAxis(radians.z, glm::dvec3(0, 0, 1)) * glm::angleAxis(radians.y, glm::dvec3(0, 1, 0)) *
+         glm::angleAxis(radians.x, glm::dvec3(1, 0, 0));
+}
+
+glm::dmat4 keyframeTransform(const HeadMotion& motion, double time) {
+  const std::vector<Keyframe>& keys = motion.keyframes;
+  double end = keys.back().timeSeconds;
+  if (motion.loop && end > 0.0) time = std::fmod(time, end);
+  size_t next = 0;
+  while (next < keys.size() && keys[next].timeSeconds <= time)
+    ++next;
+  const Keyframe& a = keys[next == 0 ? 0 : next - 1];
+  const Keyframe& b = keys[next == keys.size() ? keys.size() - 1 : next];
+  double span = b.timeSeconds - a.timeSeconds;
+  double t = span > 0.0 ? glm::clamp((time - a.timeSeconds) / span, 0.0, 1.0) : 0.0;
+  glm::dquat spin = glm::slerp(rotation(a.rotateDegrees), rotation(b.rotateDegrees), t);
+  glm::dvec3 offset = glm::mix(a.translate, b.translate, t);
+  return glm::translate(glm::dmat4(1.0), offset) * glm::mat4_cast(spin);
+}
+
+} // namespace
+
+Scene defaultScene() {
+  return Scene{};
+}
+
+glm::dmat4 transformMatrix(const Transform& transform) {
+  glm::dmat4 scale = glm::scale(glm::dmat4(1.0), glm::dvec3(transform.scale));
+  return glm::translate(glm::dmat4(1.0), transform.translate) * glm::mat4_cast(rotation(transform.rotateDegrees)) *
+         scale;
+}
 
 glm::dmat4 headTransform(const Scene& scene, double timeSeconds) {
   const HeadMotion& motion = scene.motion;
-  if (!motion.animate) return glm::dmat4(1.0);
+  switch (motion.kind) {
+  case AnimationKind::None: return glm::dmat4(1.0);
+  case AnimationKind::Keyframes: return keyframeTransform(motion, timeSeconds);
+  case AnimationKind::Swing: break;
+  }
   double phase = 2.0 * M_PI * motion.frequencyHz * timeSeconds;
-  double yaw = motion.yawAmplitudeRadians * std::sin(phase);
+  double yaw = glm::radians(motion.yawAmplitudeDegrees) * std::sin(phase);
   double sway = motion.swayAmplitudeMeters * std::sin(phase);
   glm::dmat4 translation = glm::translate(glm::dmat4(1.0), glm::dvec3(sway, 0.0, 0.0));
   return glm::rotate(translation, yaw, glm::dvec3(0.0, 1.0, 0.0));
@@ -30,8 +68,6 @@ std::vector<StepInput> frameSteps(const Scene& scene, uint64_t frameIndex, bool 
     step.headTransform = headTransform(scene, time);
     step.gravity = solver.gravity;
     step.dtSeconds = dt;
-    step.colliderCentre = glm::dvec3(step.headTransform[3]);
-    step.colliderRadius = scene.head.radiusMeters + scene.head.collisionMarginMeters;
     step.damping = solver.damping;
     step.writeTangents = i + 1 == substeps;
   }

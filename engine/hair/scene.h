@@ -1,42 +1,89 @@
-// The scene a run simulates and draws: the strand emitter, the head sphere (drawn, collided with,
-// and the thing the roots follow), the solver settings, the head's animation, the material and
-// light, the camera and the output size. Units are SI. `defaultScene()` is the slides' scene.
+// The scene a run simulates and draws: where the strands come from, the head (drawn, collided with
+// through its spheres, and the thing the roots follow), the solver settings, the head's animation,
+// the light, the material, the camera and the output size. Units are SI; positions in head space
+// unless named otherwise. `defaultScene()` is the slides' scene; scene_file.h reads one from JSON.
 #pragma once
 #include <glm/glm.hpp>
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 namespace hair {
 
-// Strands grown from a cap of the head sphere: the part within capAngleDegrees of `axis`.
-struct CapEmitter {
-  uint32_t strandCount = 6000;
+// Scale, then rotate (degrees about x, then y, then z), then translate.
+struct Transform {
+  double scale = 1.0;
+  glm::dvec3 rotateDegrees = {0.0, 0.0, 0.0};
+  glm::dvec3 translate = {0.0, 0.0, 0.0};
+};
+glm::dmat4 transformMatrix(const Transform& transform);
+
+enum class StrandSource { Cap, Mesh, File };
+
+struct StrandSettings {
+  StrandSource source = StrandSource::Cap;
+  // Cap and mesh emitters: how many strands, how long, and where on the surface they grow (the part
+  // within regionAngleDegrees of regionAxis: a cap of the head sphere, or those mesh triangles).
+  uint32_t count = 6000;
   uint32_t particlesPerStrand = 16;
   double lengthMeters = 0.24;
-  double capAngleDegrees = 72.0;
-  glm::dvec3 axis = {0.0, 0.45, -0.89}; // head space; back from the crown, leaving the face
+  glm::dvec3 regionAxis = {0.0, 0.45, -0.89}; // back from the crown, leaving the face
+  double regionAngleDegrees = 72.0;
+  uint32_t seed = 1; // mesh emitter
+  // File source (.tfx or .hair), placed in head space by `transform` (e.g. scale 0.01 for cm).
+  std::string file;
+  Transform transform;
 };
 
-struct HeadSphere {
-  double radiusMeters = 0.1;            // centred on the head-space origin
-  double collisionMarginMeters = 0.002; // the collider is this much larger than the drawn sphere
-  bool collide = true;
+enum class HeadShape { Sphere, Mesh, None };
+
+struct Head {
+  HeadShape shape = HeadShape::Sphere;
+  double radiusMeters = 0.1; // sphere, centred on the head-space origin
+  std::string mesh;          // glTF file, placed by `transform`
+  Transform transform;
+  glm::dvec3 color = {0.75, 0.58, 0.48};
+};
+
+// A sphere the strands collide with, in head space (it moves with the head).
+struct SphereCollider {
+  glm::dvec3 centre = {0.0, 0.0, 0.0};
+  double radiusMeters = 0.102;
 };
 
 struct Solver {
+  bool simulate = true;             // false: a static scene, no simulation pass at all
   double frameSeconds = 1.0 / 60.0; // fixed time step of one frame
   uint32_t substeps = 4;
   double damping = 0.9;             // DFTL s_damping in [0, 1]; 0 is plain FTL
   glm::dvec3 gravity = {0.0, -9.81, 0.0};
 };
 
-// The head swings: yaw about +y and a sideways sway, both sinusoidal, starting at rest pose.
+enum class AnimationKind { None, Swing, Keyframes };
+
+struct Keyframe {
+  double timeSeconds = 0.0;
+  glm::dvec3 translate = {0.0, 0.0, 0.0};
+  glm::dvec3 rotateDegrees = {0.0, 0.0, 0.0};
+};
+
+// Swing: yaw about +y and a sideways sway, both sinusoidal from the rest pose. Keyframes: linear
+// in translation, spherical in rotation, repeating after the last key when `loop` is set.
 struct HeadMotion {
-  bool animate = true;
-  double yawAmplitudeRadians = 0.5;
+  AnimationKind kind = AnimationKind::Swing;
+  double yawAmplitudeDegrees = 30.0;
   double swayAmplitudeMeters = 0.04;
   double frequencyHz = 0.6;
+  std::vector<Keyframe> keyframes;
+  bool loop = true;
+};
+
+struct Light {
+  glm::dvec3 direction = {0.45, 0.75, 0.3}; // toward the light, world space (normalized on use)
+  glm::dvec3 color = {1.0, 0.97, 0.92};
+  double intensity = 1.1;
+  double ambient = 0.12;
 };
 
 struct MaterialSettings {
@@ -44,8 +91,9 @@ struct MaterialSettings {
   double diffuseScale = 0.75;
   double diffuseBias = 0.25;
   glm::dvec3 diffuseColor = {0.9, 0.9, 0.9};
-  glm::dvec3 specularColor1 = {2.4, 2.3, 2.2}; // primary, white-ish (scales base, as in the slides)
+  glm::dvec3 specularColor1 = {2.4, 2.3, 2.2}; // primary, white-ish (it scales the base, as in the slides)
   double shininess1 = 90.0;
+  bool secondaryLobe = true; // false compiles the secondary lobe out of the fragment shader
   glm::dvec3 specularColor2 = {2.0, 1.5, 1.0}; // secondary, tinted
   double shininess2 = 22.0;
   // How the packed texture is filled: the per-lobe shift (in [-1, 1] after the remap) and jitter.
@@ -55,14 +103,8 @@ struct MaterialSettings {
   uint32_t textureSeed = 1;
   double textureRepeat = 1.0; // along the strand
   glm::dvec3 baseColor = {0.36, 0.22, 0.12};
-  glm::dvec3 headColor = {0.75, 0.58, 0.48};
   double rootWidthMeters = 0.0011;
   double tipWidthMeters = 0.0006;
-  // The light: a direction toward it, its colour and intensity, and a small ambient term.
-  glm::dvec3 lightDirection = {0.45, 0.75, 0.3};
-  glm::dvec3 lightColor = {1.0, 0.97, 0.92};
-  double lightIntensity = 1.1;
-  double ambient = 0.12;
 };
 
 struct Camera {
@@ -74,14 +116,17 @@ struct Camera {
 };
 
 struct Scene {
-  CapEmitter emitter;
-  HeadSphere head;
+  StrandSettings strands;
+  Head head;
+  std::vector<SphereCollider> colliders = {SphereCollider{}};
   Solver solver;
   HeadMotion motion;
+  Light light;
   MaterialSettings material;
   Camera camera;
   uint32_t width = 1280;
   uint32_t height = 720;
+  std::string directory; // where the scene file was; relative asset paths start here
 };
 
 Scene defaultScene();
@@ -94,8 +139,6 @@ struct StepInput {
   glm::dmat4 headTransform; // at the end of the substep
   glm::dvec3 gravity;
   double dtSeconds;
-  glm::dvec3 colliderCentre;
-  double colliderRadius;
   double damping;
   bool writeTangents;
 };

@@ -20,36 +20,57 @@ std::vector<glm::vec4> initialTangents(const StrandSet& set) {
 
 } // namespace
 
-Simulation createSimulation(const vk::Context& context, const StrandSet& set, bool collide) {
-  Simulation simulation;
-  simulation.strandCount = set.strandCount();
-  simulation.particleCount = set.particleCount();
-  VkDeviceSize vec4Bytes = VkDeviceSize(set.particleCount()) * sizeof(glm::vec4);
-  VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
-  simulation.positions = vk::createDeviceBuffer(context, vec4Bytes, storage);
-  simulation.velocities = vk::createDeviceBuffer(context, vec4Bytes, storage);
-  simulation.tangents = vk::createDeviceBuffer(context, vec4Bytes, storage);
-  simulation.strands = vk::createDeviceBuffer(context, set.strands.size() * sizeof(gpu::Strand), storage);
-  simulation.restLengths = vk::createDeviceBuffer(context, set.restLengths.size() * sizeof(float), storage);
-  vk::uploadBuffer(context, simulation.strands, set.strands.data(), set.strands.size() * sizeof(gpu::Strand));
-  vk::uploadBuffer(context, simulation.restLengths, set.restLengths.data(), set.restLengths.size() * sizeof(float));
-  resetSimulation(context, simulation, set);
+namespace {
 
+vk::Buffer planBuffer(const vk::Context& context, const FramePlan& plan, const char* name) {
+  if (!plan.hasBuffer(name)) return vk::Buffer{};
+  return vk::createDeviceBuffer(context, plan.bufferBytes(name), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+}
+
+void createPipeline(const vk::Context& context, const FramePlan& plan, Simulation& simulation) {
   VkShaderStageFlags compute = VK_SHADER_STAGE_COMPUTE_BIT;
-  simulation.setLayout = vk::createPushDescriptorLayout(context, {
+  std::vector<vk::DescriptorBinding> bindings = {
       {gpu::kBindingPositions, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute},
       {gpu::kBindingVelocities, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute},
       {gpu::kBindingTangents, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute},
       {gpu::kBindingStrands, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute},
-      {gpu::kBindingRestLengths, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute},
-  });
+      {gpu::kBindingRestLengths, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute}};
+  if (plan.colliderCount > 0) bindings.push_back({gpu::kBindingColliders, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute});
+  simulation.setLayout = vk::createPushDescriptorLayout(context, bindings);
   simulation.layout = vk::createPipelineLayout(context, simulation.setLayout, compute, sizeof(gpu::StepParams));
   vk::SpecConstants constants;
   constants.set(gpu::kSpecLocalSize, gpu::kSimulateLocalSize);
-  constants.set(gpu::kSpecCollideSphere, collide ? 1 : 0);
-  VkShaderModule shader = vk::loadShader(context, "simulate.comp");
+  if (plan.colliderCount > 0) constants.set(gpu::kSpecColliderCount, plan.colliderCount);
+  VkShaderModule shader = vk::loadShader(context, plan.pipeline("simulate")->shaders.front());
   simulation.pipeline = vk::createComputePipeline(context, simulation.layout, shader, constants);
   vkDestroyShaderModule(context.device, shader, nullptr);
+}
+
+} // namespace
+
+Simulation createSimulation(const vk::Context& context, const FramePlan& plan, const StrandSet& set,
+                            const std::vector<SphereCollider>& colliders) {
+  Simulation simulation;
+  simulation.strandCount = set.strandCount();
+  simulation.particleCount = set.particleCount();
+  simulation.positions = planBuffer(context, plan, "positions");
+  simulation.tangents = planBuffer(context, plan, "tangents");
+  simulation.velocities = planBuffer(context, plan, "velocities");
+  simulation.strands = planBuffer(context, plan, "strands");
+  simulation.restLengths = planBuffer(context, plan, "rest_lengths");
+  simulation.colliders = planBuffer(context, plan, "colliders");
+  if (simulation.strands.buffer) {
+    vk::uploadBuffer(context, simulation.strands, set.strands.data(), set.strands.size() * sizeof(gpu::Strand));
+    vk::uploadBuffer(context, simulation.restLengths, set.restLengths.data(), set.restLengths.size() * sizeof(float));
+  }
+  if (simulation.colliders.buffer) {
+    std::vector<glm::vec4> spheres;
+    for (const SphereCollider& collider : colliders)
+      spheres.push_back(glm::vec4(glm::vec3(collider.centre), float(collider.radiusMeters)));
+    vk::uploadBuffer(context, simulation.colliders, spheres.data(), spheres.size() * sizeof(glm::vec4));
+  }
+  resetSimulation(context, simulation, set);
+  if (plan.simulate) createPipeline(context, plan, simulation);
   return simulation;
 }
 
@@ -57,9 +78,9 @@ void destroySimulation(const vk::Context& context, Simulation& simulation) {
   vkDestroyPipeline(context.device, simulation.pipeline, nullptr);
   vkDestroyPipelineLayout(context.device, simulation.layout, nullptr);
   vkDestroyDescriptorSetLayout(context.device, simulation.setLayout, nullptr);
-  for (vk::Buffer* buffer : {&simulation.positions, &simulation.velocities, &simulation.tangents,
-                             &simulation.strands, &simulation.restLengths})
-    vk::destroyBuffer(context, *buffer);
+  for (vk::Buffer* buffer : {&simulation.positions, &simulation.velocities, &simulation.tangents, &simulation.strands,
+                             &simulation.restLengths, &simulation.colliders})
+    if (buffer->buffer) vk::destroyBuffer(context, *buffer);
   simulation = Simulation{};
 }
 
@@ -67,7 +88,7 @@ void resetSimulation(const vk::Context& context, const Simulation& simulation, c
   size_t bytes = set.positions.size() * sizeof(glm::vec4);
   std::vector<glm::vec4> zeros(set.positions.size(), glm::vec4(0.0f));
   vk::uploadBuffer(context, simulation.positions, set.positions.data(), bytes);
-  vk::uploadBuffer(context, simulation.velocities, zeros.data(), bytes);
+  if (simulation.velocities.buffer) vk::uploadBuffer(context, simulation.velocities, zeros.data(), bytes);
   std::vector<glm::vec4> tangents = initialTangents(set);
   vk::uploadBuffer(context, simulation.tangents, tangents.data(), bytes);
 }
@@ -76,7 +97,6 @@ gpu::StepParams stepParams(const StepInput& step, uint32_t strandCount) {
   gpu::StepParams params = {};
   params.headTransform = glm::mat4(step.headTransform);
   params.gravityDt = glm::vec4(glm::vec3(step.gravity), float(step.dtSeconds));
-  params.collider = glm::vec4(glm::vec3(step.colliderCentre), float(step.colliderRadius));
   params.damping = float(step.damping);
   params.strandCount = strandCount;
   params.writeTangents = step.writeTangents ? 1 : 0;
@@ -85,7 +105,7 @@ gpu::StepParams stepParams(const StepInput& step, uint32_t strandCount) {
 
 void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Simulation& simulation,
                       const std::vector<StepInput>& steps) {
-  if (simulation.strandCount == 0 || steps.empty()) return;
+  if (!simulation.pipeline || steps.empty()) return;
   // The previous frame's step wrote and its draw read the buffers this step rewrites.
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT |
                              VK_PIPELINE_STAGE_2_GEOMETRY_SHADER_BIT,
@@ -95,14 +115,17 @@ void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Sim
   VkDescriptorBufferInfo buffers[] = {
       {simulation.positions.buffer, 0, VK_WHOLE_SIZE}, {simulation.velocities.buffer, 0, VK_WHOLE_SIZE},
       {simulation.tangents.buffer, 0, VK_WHOLE_SIZE},  {simulation.strands.buffer, 0, VK_WHOLE_SIZE},
-      {simulation.restLengths.buffer, 0, VK_WHOLE_SIZE}};
+                                      {simulation.restLengths.buffer, 0, VK_WHOLE_SIZE}};
+  VkDescriptorBufferInfo colliders = {simulation.colliders.buffer, 0, VK_WHOLE_SIZE};
   VkWriteDescriptorSet writes[] = {
       vk::storageBufferWrite(gpu::kBindingPositions, &buffers[0]),
       vk::storageBufferWrite(gpu::kBindingVelocities, &buffers[1]),
       vk::storageBufferWrite(gpu::kBindingTangents, &buffers[2]),
       vk::storageBufferWrite(gpu::kBindingStrands, &buffers[3]),
-      vk::storageBufferWrite(gpu::kBindingRestLengths, &buffers[4])};
-  context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, simulation.layout, 0, 5, writes);
+                                   vk::storageBufferWrite(gpu::kBindingRestLengths, &buffers[4]),
+                                   vk::storageBufferWrite(gpu::kBindingColliders, &colliders)};
+  uint32_t writeCount = simulation.colliders.buffer ? 6 : 5;
+  context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, simulation.layout, 0, writeCount, writes);
   for (size_t i = 0; i < steps.size(); ++i) {
     if (i > 0) // each substep reads what the previous one wrote
       vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,

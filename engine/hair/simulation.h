@@ -1,7 +1,9 @@
 // The GPU simulation: the storage buffers the step updates in place and the renderer reads, the
-// compute pipeline (collision switched by a specialization constant), and recording of a frame's
-// substeps with the barriers between them.
+// compute pipeline (the collider count is a specialization constant; 0 removes collision), and
+// recording of a frame's substeps with the barriers between them. What exists follows the plan:
+// a static scene has positions and tangents for the renderer and nothing else.
 #pragma once
+#include "plan.h"
 #include "scene.h"
 #include "strands.h"
 
@@ -16,6 +18,7 @@ struct Simulation {
   vk::Buffer tangents;
   vk::Buffer strands;
   vk::Buffer restLengths;
+  vk::Buffer colliders;
   VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
   VkPipelineLayout layout = VK_NULL_HANDLE;
   VkPipeline pipeline = VK_NULL_HANDLE;
@@ -23,7 +26,8 @@ struct Simulation {
   uint32_t particleCount = 0;
 };
 
-Simulation createSimulation(const vk::Context& context, const StrandSet& set, bool collide);
+Simulation createSimulation(const vk::Context& context, const FramePlan& plan, const StrandSet& set,
+                            const std::vector<SphereCollider>& colliders);
 void destroySimulation(const vk::Context& context, Simulation& simulation);
 // Restores the initial state (positions, zero velocities, tangents along the strands).
 void resetSimulation(const vk::Context& context, const Simulation& simulation, const StrandSet& set);

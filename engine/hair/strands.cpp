@@ -28,24 +28,25 @@ void addStrand(StrandSet& set, const std::vector<glm::dvec3>& points, const glm:
   set.strands.push_back(strand);
 }
 
-StrandSet growSphereCap(const CapEmitter& emitter, const HeadSphere& head, const glm::dmat4& headToWorld) {
+StrandSet growSphereCap(const StrandSettings& settings, double headRadiusMeters, const glm::dmat4& headToWorld) {
   StrandSet set;
-  glm::dvec3 axis = glm::normalize(emitter.axis);
+  glm::dvec3 axis = glm::normalize(settings.regionAxis);
   glm::dvec3 helper = std::abs(axis.x) < 0.9 ? glm::dvec3(1, 0, 0) : glm::dvec3(0, 1, 0);
   glm::dvec3 u = glm::normalize(glm::cross(axis, helper));
   glm::dvec3 v = glm::cross(axis, u);
-  double minCos = std::cos(glm::radians(emitter.capAngleDegrees));
+  double minCos = std::cos(glm::radians(settings.regionAngleDegrees));
   double goldenAngle = M_PI * (3.0 - std::sqrt(5.0));
-  uint32_t particles = emitter.particlesPerStrand;
-  double segment = particles > 1 ? emitter.lengthMeters / (particles - 1) : 0.0;
+  uint32_t particles = settings.particlesPerStrand;
+  double segment = particles > 1 ? settings.lengthMeters / (particles - 1) : 0.0;
   std::vector<glm::dvec3> points(particles);
-  for (uint32_t s = 0; s < emitter.strandCount; ++s) {
+  for (uint32_t s = 0; s < settings.count; ++s) {
     // Equal-area spacing: cos(polar) uniform over [minCos, 1].
-    double cosPolar = 1.0 - (1.0 - minCos) * (s + 0.5) / emitter.strandCount;
+    double cosPolar = 1.0 - (1.0 - minCos) * (s + 0.5) / settings.count;
     double sinPolar = std::sqrt(std::max(0.0, 1.0 - cosPolar * cosPolar));
     double azimuth = goldenAngle * s;
     glm::dvec3 normal = axis * cosPolar + (u * std::cos(azimuth) + v * std::sin(azimuth)) * sinPolar;
-    for (uint32_t i = 0; i < particles; ++i) points[i] = normal * (head.radiusMeters + segment * i);
+    for (uint32_t i = 0; i < particles; ++i)
+      points[i] = normal * (headRadiusMeters + segment * i);
     addStrand(set, points, headToWorld);
   }
   return set;

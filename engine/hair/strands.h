@@ -18,7 +18,7 @@ struct StrandSet {
 };
 
 // Roots spread evenly over the cap (a golden-angle spiral), each strand straight along the normal.
-StrandSet growSphereCap(const CapEmitter& emitter, const HeadSphere& head, const glm::dmat4& headToWorld);
+StrandSet growSphereCap(const StrandSettings& settings, double headRadiusMeters, const glm::dmat4& headToWorld);
 
 // Appends one strand given by its particle positions in head space (root first).
 void addStrand(StrandSet& set, const std::vector<glm::dvec3>& headSpacePoints, const glm::dmat4& headToWorld);

@@ -82,21 +82,23 @@ void recordPresentBlit(VkCommandBuffer cmd, const App& app, const FrameRequest& 
 
 } // namespace
 
-bool createApp(App& app, const AppOptions& options, std::string& error) {
+Created createApp(App& app, const AppOptions& options, std::string& error) {
   app.scene = options.scene;
-  if (!vk::createInstance(app.context, options.context, error)) return false;
+  if (!hair::loadSceneAssets(app.scene, app.assets, error)) return Created::BadInput; // before any device
+  if (!vk::createInstance(app.context, options.context, error)) return Created::Failed;
   VkSurfaceKHR surface = options.createSurface ? options.createSurface(app.context.instance) : VK_NULL_HANDLE;
   if (options.createSurface && !surface) {
     error = "cannot create a window surface";
-    return false;
+    return Created::Failed;
   }
   app.surface = surface;
-  if (!vk::createDevice(app.context, options.context, surface, error)) return false;
-  app.strands = hair::growSphereCap(app.scene.emitter, app.scene.head, hair::headTransform(app.scene, 0.0));
-  app.simulation = hair::createSimulation(app.context, app.strands, app.scene.head.collide);
-  app.renderer = hair::createRenderer(app.context, app.strands, app.scene, app.scene.width, app.scene.height);
+  if (!vk::createDevice(app.context, options.context, surface, error))
+    return options.context.deviceIndex >= 0 ? Created::BadInput : Created::Failed;
+  app.plan = hair::makePlan(app.scene, app.assets.strands, app.assets.headMesh, app.context.maxColorDepthSamples);
+  app.simulation = hair::createSimulation(app.context, app.plan, app.assets.strands, app.scene.colliders);
+  app.renderer = hair::createRenderer(app.context, app.plan, app.assets.strands, app.assets.headMesh, app.scene);
   createFrames(app);
-  return true;
+  return Created::Ok;
 }
 
 void destroyApp(App& app) {
@@ -106,8 +108,8 @@ void destroyApp(App& app) {
       vkDestroyFence(app.context.device, frame.fence, nullptr);
       if (frame.timestamps.pool) vk::destroyTimestampPool(app.context, frame.timestamps);
     }
-    if (app.renderer.layout) hair::destroyRenderer(app.context, app.renderer);
-    if (app.simulation.layout) hair::destroySimulation(app.context, app.simulation);
+    hair::destroyRenderer(app.context, app.renderer); // both accept what a failed start left empty
+    hair::destroySimulation(app.context, app.simulation);
   }
   if (app.surface) vkDestroySurfaceKHR(app.context.instance, app.surface, nullptr);
   vk::destroyContext(app.context);
@@ -125,7 +127,7 @@ void submitFrame(App& app, PerFrame& frame, const FrameRequest& request) {
   beginCommands(frame.simulate);
   vk::resetTimestamps(frame.simulate, frame.timestamps);
   vk::writeTimestamp(frame.simulate, frame.timestamps, 0, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT);
-  if (request.simulate) {
+  if (request.simulate && app.plan.simulate) {
     hair::recordSimulation(frame.simulate, app.context, app.simulation,
                            hair::frameSteps(app.scene, app.headFrames, request.moveHead));
     ++app.simulatedFrames;
@@ -148,7 +150,7 @@ void submitFrame(App& app, PerFrame& frame, const FrameRequest& request) {
   VK_CHECK(vkEndCommandBuffer(frame.render));
   submit(app, frame.render, request.waitSemaphore, request.signalSemaphore, frame.fence);
   frame.pending = true;
-  frame.simulated = request.simulate;
+  frame.simulated = request.simulate && app.plan.simulate;
   frame.rendered = request.render;
   ++app.frameCount;
 }
@@ -164,7 +166,7 @@ void finishFrames(App& app) {
 void resetApp(App& app) {
   VK_CHECK(vkDeviceWaitIdle(app.context.device));
   app.headFrames = 0;
-  hair::resetSimulation(app.context, app.simulation, app.strands);
+  hair::resetSimulation(app.context, app.simulation, app.assets.strands);
 }
 
 vk::Rgba8Image renderOffscreen(App& app, uint32_t frames) {

@@ -3,6 +3,8 @@
 // rendering) with their own timestamps, since lavapipe misreads a timestamp in a command buffer
 // that also renders. Two frames are in flight; each frame's timings are read after its fence.
 #pragma once
+#include "hair/assets.h"
+#include "hair/plan.h"
 #include "hair/renderer.h"
 #include "hair/scene.h"
 #include "hair/simulation.h"
@@ -38,7 +40,8 @@ struct App {
   vk::Context context;
   VkSurfaceKHR surface = VK_NULL_HANDLE; // view only
   hair::Scene scene;
-  hair::StrandSet strands;
+  hair::SceneAssets assets;
+  hair::FramePlan plan;
   hair::Simulation simulation;
   hair::StrandRenderer renderer;
   PerFrame frames[kFramesInFlight];
@@ -55,7 +58,9 @@ struct AppOptions {
   std::function<VkSurfaceKHR(VkInstance)> createSurface;
 };
 
-bool createApp(App& app, const AppOptions& options, std::string& error);
+enum class Created { Ok, BadInput, Failed };
+// BadInput: the scene's assets or the --device choice were wrong (exit status 2).
+Created createApp(App& app, const AppOptions& options, std::string& error);
 void destroyApp(App& app);
 
 // What one frame does. `present` images are given by the view: the rendered image is blitted there.

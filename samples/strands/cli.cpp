@@ -2,6 +2,8 @@
 // what it sets. Values are parsed strictly (the whole text, finite numbers, stated ranges).
 #include "cli.h"
 
+#include "hair/scene_file.h"
+
 #include <charconv>
 #include <cmath>
 #include <functional>
@@ -65,6 +67,8 @@ constexpr uint64_t kMaxParticles = 1ull << 26; // 64 Mi particles: 1 GiB of vec4
 
 const std::vector<Flag>& flags() {
   static const std::vector<Flag> table = {
+      {"--scene", "view render bench plan", "FILE", "scene JSON (default: the built-in scene, samples/strands/scenes/default.json)",
+       [](Options&, const std::string&) { return std::string(); }}, // read first, in parseOptions
       {"--device", "view render bench", "N", "use Vulkan device N (as listed by the loader)",
        [](Options& o, const std::string& v) {
          uint32_t index = 0;
@@ -83,28 +87,28 @@ const std::vector<Flag>& flags() {
        [](Options& o, const std::string& v) { o.json = v; return std::string(); }},
       {"--warmup", "bench", "N", "frames run before timing (default 10)",
        [](Options& o, const std::string& v) { return parseCount(v, 0, 100000, o.warmup); }},
-      {"--width", "view render bench", "W", "image width in pixels (default 1280)",
+      {"--width", "view render bench plan", "W", "image width in pixels (default 1280)",
        [](Options& o, const std::string& v) { return parseCount(v, 16, 16384, o.scene.width); }},
-      {"--height", "view render bench", "H", "image height in pixels (default 720)",
+      {"--height", "view render bench plan", "H", "image height in pixels (default 720)",
        [](Options& o, const std::string& v) { return parseCount(v, 16, 16384, o.scene.height); }},
-      {"--strands", "view render bench", "N", "number of strands (default 6000)",
-       [](Options& o, const std::string& v) { return parseCount(v, 1, kMaxParticles, o.scene.emitter.strandCount); }},
-      {"--particles", "view render bench", "N", "particles per strand, root included (default 16)",
-       [](Options& o, const std::string& v) { return parseCount(v, 2, 4096, o.scene.emitter.particlesPerStrand); }},
-      {"--length", "view render bench", "M", "strand length in metres (default 0.24)",
-       [](Options& o, const std::string& v) { return parseNumber(v, 0.0, 100.0, true, o.scene.emitter.lengthMeters); }},
-      {"--dt", "view render bench", "S", "frame time step in seconds (default 1/60)",
+      {"--strands", "view render bench plan", "N", "number of strands (default 6000)",
+       [](Options& o, const std::string& v) { return parseCount(v, 1, kMaxParticles, o.scene.strands.count); }},
+      {"--particles", "view render bench plan", "N", "particles per strand, root included (default 16)",
+       [](Options& o, const std::string& v) { return parseCount(v, 2, 4096, o.scene.strands.particlesPerStrand); }},
+      {"--length", "view render bench plan", "M", "strand length in metres (default 0.24)",
+       [](Options& o, const std::string& v) { return parseNumber(v, 0.0, 100.0, true, o.scene.strands.lengthMeters); }},
+      {"--dt", "view render bench plan", "S", "frame time step in seconds (default 1/60)",
        [](Options& o, const std::string& v) { return parseNumber(v, 0.0, 1.0, true, o.scene.solver.frameSeconds); }},
-      {"--substeps", "view render bench", "N", "substeps per frame (default 4)",
+      {"--substeps", "view render bench plan", "N", "substeps per frame (default 4)",
        [](Options& o, const std::string& v) { return parseCount(v, 1, 1000, o.scene.solver.substeps); }},
-      {"--damping", "view render bench", "S", "DFTL s_damping from 0 (plain FTL) to 1 (default 0.9)",
+      {"--damping", "view render bench plan", "S", "DFTL s_damping from 0 (plain FTL) to 1 (default 0.9)",
        [](Options& o, const std::string& v) { return parseNumber(v, 0.0, 1.0, false, o.scene.solver.damping); }},
-      {"--gravity", "view render bench", "X,Y,Z", "gravity in m/s^2 (default 0,-9.81,0)",
+      {"--gravity", "view render bench plan", "X,Y,Z", "gravity in m/s^2 (default 0,-9.81,0)",
        [](Options& o, const std::string& v) { return parseVector(v, o.scene.solver.gravity); }},
-      {"--no-collision", "view render bench", nullptr, "strands pass through the head",
-       [](Options& o, const std::string&) { o.scene.head.collide = false; return std::string(); }},
-      {"--no-animation", "view render bench", nullptr, "the head stays still",
-       [](Options& o, const std::string&) { o.scene.motion.animate = false; return std::string(); }},
+      {"--no-collision", "view render bench plan", nullptr, "strands pass through the head",
+       [](Options& o, const std::string&) { o.scene.colliders.clear(); return std::string(); }},
+      {"--no-animation", "view render bench plan", nullptr, "the head stays still",
+       [](Options& o, const std::string&) { o.scene.motion.kind = hair::AnimationKind::None; return std::string(); }},
   };
   return table;
 }
@@ -120,6 +124,7 @@ const char* summary(const std::string& command) {
   if (command == "view") return "a window with an orbit camera (drag: orbit, scroll: zoom; space: pause, "
                                 "s: step, r: reset, a: head animation on/off, esc: quit)";
   if (command == "render") return "simulate offscreen and write the last frame to a PNG";
+  if (command == "plan") return "print the frame plan (passes, pipelines and constants, buffers and bytes) as JSON";
   return "time the simulation and rendering passes on the GPU (median and p95 per pass)";
 }
 
@@ -138,7 +143,8 @@ std::string mainUsage() {
   return "usage: strands <command> [options]\n\ncommands:\n"
          "  view     " + std::string(summary("view")) + "\n"
          "  render   " + summary("render") + "\n"
-         "  bench    " + summary("bench") + "\n\n"
+         "  bench    " + summary("bench") + "\n"
+         "  plan     " + summary("plan") + "\n\n"
          "strands <command> --help lists the command's options.\n";
 }
 
@@ -154,12 +160,21 @@ Parse parseOptions(int argc, char** argv, Options& options, std::string& message
     message = mainUsage();
     return Parse::Help;
   }
-  if (command != "view" && command != "render" && command != "bench") {
-    message = "strands: unknown command '" + command + "' (commands: view, render, bench)";
+  if (command != "view" && command != "render" && command != "bench" && command != "plan") {
+    message = "strands: unknown command '" + command + "' (commands: view, render, bench, plan)";
     return Parse::Error;
   }
   options.command = command;
   std::string prefix = "strands " + command + ": ";
+  // The scene file comes first, wherever --scene stands, so the other flags override it.
+  for (int i = 2; i + 1 < argc; ++i)
+    if (std::string(argv[i]) == "--scene") {
+      options.scenePath = argv[i + 1];
+      if (!hair::loadScene(options.scenePath, options.scene, message)) {
+        message = prefix + message;
+        return Parse::Error;
+      }
+    }
   for (int i = 2; i < argc; ++i) {
     std::string argument = argv[i];
     if (argument == "--help" || argument == "-h") {
@@ -187,7 +202,7 @@ Parse parseOptions(int argc, char** argv, Options& options, std::string& message
       return Parse::Error;
     }
   }
-  uint64_t particles = uint64_t(options.scene.emitter.strandCount) * options.scene.emitter.particlesPerStrand;
+  uint64_t particles = uint64_t(options.scene.strands.count) * options.scene.strands.particlesPerStrand;
   if (particles > kMaxParticles) {
     message = prefix + "--strands x --particles: " + std::to_string(particles) +
               " particles is more than the limit of " + std::to_string(kMaxParticles);

@@ -1,4 +1,4 @@
-// Command-line parsing for `strands view|render|bench`. Every value a user types is checked; a wrong
+// Command-line parsing for `strands view|render|bench|plan`. Every value a user types is checked; a wrong
 // flag or value is one clear message (command, flag, what was wrong, what was given) and status 2.
 #pragma once
 #include "hair/scene.h"
@@ -9,7 +9,8 @@
 namespace app {
 
 struct Options {
-  std::string command; // view, render or bench
+  std::string command; // view, render, bench or plan
+  std::string scenePath; // empty: the built-in default scene
   vk::ContextOptions context;
   hair::Scene scene = hair::defaultScene();
   uint32_t frames = 0;  // 0: the command's default (render 90, bench 120, view until closed)

@@ -14,13 +14,14 @@ namespace app {
 
 int startApp(App& app, const AppOptions& options, const std::string& command) {
   std::string error;
-  if (createApp(app, options, error)) {
+  Created created = createApp(app, options, error);
+  if (created == Created::Ok) {
     std::printf("device: %s (%s)\n", app.context.deviceName.c_str(), app.context.driverName.c_str());
     return -1;
   }
   std::fprintf(stderr, "strands %s: %s\n", command.c_str(), error.c_str());
   destroyApp(app);
-  return error.rfind("--", 0) == 0 ? kExitUsage : kExitFailure;
+  return created == Created::BadInput ? kExitUsage : kExitFailure;
 }
 
 int validationStatus(const Options& options, const std::string& command) {
@@ -46,8 +47,8 @@ std::vector<double> column(const std::vector<FrameTimes>& times, double FrameTim
 
 void printSceneLine(const App& app) {
   const hair::Scene& scene = app.scene;
-  std::printf("scene: %u strands x %u particles, %u substeps of %.3f ms, %ux%u, %ux MSAA\n",
-              app.strands.strandCount(), scene.emitter.particlesPerStrand, scene.solver.substeps,
+  std::printf("scene: %u strands, %u particles, %u substeps of %.3f ms, %ux%u, %ux MSAA\n",
+              app.assets.strands.strandCount(), app.assets.strands.particleCount(), scene.solver.substeps,
               1e3 * scene.solver.frameSeconds / scene.solver.substeps, scene.width, scene.height,
               unsigned(app.renderer.target.samples));
 }
@@ -65,8 +66,11 @@ int runRender(const Options& options) {
   vk::Rgba8Image image = renderOffscreen(app, frames);
   std::vector<double> simulation = column(app.times, &FrameTimes::simulationMs);
   std::vector<double> rendering = column(app.times, &FrameTimes::renderingMs);
-  std::printf("simulation: %.3f ms median per frame, p95 %.3f ms, over %u frames (GPU timestamps)\n",
-              median(simulation), quantile(simulation, 0.95), frames);
+  if (simulation.empty())
+    std::printf("simulation: none (a static scene: the plan has no simulation pass)\n");
+  else
+    std::printf("simulation: %.3f ms median per frame, p95 %.3f ms, over %u frames (GPU timestamps)\n",
+                median(simulation), quantile(simulation, 0.95), frames);
   std::printf("rendering: %.3f ms for the last frame (GPU timestamps)\n", rendering.back());
   destroyApp(app);
   if (int status = validationStatus(options, "render"); status != kExitOk) return status;
@@ -76,6 +80,21 @@ int runRender(const Options& options) {
     return kExitFailure;
   }
   std::printf("wrote %s\n", options.out.c_str());
+  return kExitOk;
+}
+
+int runPlan(const Options& options) {
+  hair::SceneAssets assets;
+  std::string error;
+  if (!hair::loadSceneAssets(options.scene, assets, error)) {
+    std::fprintf(stderr, "strands plan: %s\n", error.c_str());
+    return kExitUsage;
+  }
+  const uint32_t samples = 4; // what the renderer asks for; a device without 4x MSAA uses 1
+  nlohmann::json plan = hair::planToJson(hair::makePlan(options.scene, assets.strands, assets.headMesh, samples));
+  plan["scene"] = options.scenePath.empty() ? "built-in default" : options.scenePath;
+  plan["msaa_samples"] = samples;
+  std::printf("%s\n", plan.dump(2).c_str());
   return kExitOk;
 }
 
@@ -93,9 +112,8 @@ int runBench(const Options& options) {
   nlohmann::json result;
   result["device"] = app.context.deviceName;
   result["driver"] = app.context.driverName;
-  result["strands"] = app.strands.strandCount();
-  result["particles_per_strand"] = app.scene.emitter.particlesPerStrand;
-  result["particles"] = app.strands.particleCount();
+  result["strands"] = app.assets.strands.strandCount();
+  result["particles"] = app.assets.strands.particleCount();
   result["substeps"] = app.scene.solver.substeps;
   result["frame_seconds"] = app.scene.solver.frameSeconds;
   result["width"] = app.scene.width;
@@ -107,6 +125,7 @@ int runBench(const Options& options) {
   for (auto [name, field] : {std::pair{"simulation", &FrameTimes::simulationMs},
                              std::pair{"rendering", &FrameTimes::renderingMs}}) {
     std::vector<double> values = column(measured, field);
+    if (values.empty()) continue; // the plan has no such pass
     result["passes"][name] = {{"median_ms", median(values)}, {"p95_ms", quantile(values, 0.95)},
                               {"frames", values.size()}};
     std::printf("%-12s %10.3f %10.3f\n", name, median(values), quantile(values, 0.95));

@@ -7,6 +7,7 @@ namespace app {
 int runRender(const Options& options);
 int runBench(const Options& options);
 int runView(const Options& options);
+int runPlan(const Options& options);
 
 // Shared by the commands: creates the app or prints why not; returns an exit status or -1 on success.
 struct App;

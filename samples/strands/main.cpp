@@ -1,4 +1,4 @@
-// strands: GPU hair. `strands view | render | bench [options]`; `strands --help` lists them.
+// strands: GPU hair. `strands view | render | bench | plan [options]`; `strands --help` lists them.
 #include "cli.h"
 #include "commands.h"
 
@@ -14,5 +14,6 @@ int main(int argc, char** argv) {
   }
   if (options.command == "render") return app::runRender(options);
   if (options.command == "bench") return app::runBench(options);
+  if (options.command == "plan") return app::runPlan(options);
   return app::runView(options);
 }

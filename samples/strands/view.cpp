@@ -97,7 +97,7 @@ void updateTitle(GLFWwindow* window, const App& app, const ViewState& state) {
   char title[256];
   std::snprintf(title, sizeof(title), "strands - simulation %.2f ms, rendering %.2f ms (GPU) - %u strands%s%s",
                 simulation.empty() ? 0.0 : median(simulation), rendering.empty() ? 0.0 : median(rendering),
-                app.strands.strandCount(), state.paused ? " - paused" : "", state.animate ? "" : " - head still");
+                app.assets.strands.strandCount(), state.paused ? " - paused" : "", state.animate ? "" : " - head still");
   glfwSetWindowTitle(window, title);
 }
 
@@ -199,7 +199,7 @@ int runView(const Options& options) {
 
   ViewState state;
   state.orbit = orbitFrom(app.scene.camera);
-  state.animate = app.scene.motion.animate;
+  state.animate = app.scene.motion.kind != hair::AnimationKind::None;
   glfwSetWindowUserPointer(window, &state);
   glfwSetKeyCallback(window, onKey);
   glfwSetMouseButtonCallback(window, onMouseButton);

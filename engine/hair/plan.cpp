@@ -1,0 +1,146 @@
+// Deriving the frame plan. Every optional feature is one `if` on the scene here and nowhere else.
+#include "plan.h"
+
+#include "textures.h"
+
+#include "shared.h"
+
+namespace hair {
+namespace {
+
+bool sceneMoves(const Scene& scene, const StrandSet& strands) {
+  bool anyFree = false;
+  for (const gpu::Strand& strand : strands.strands)
+    anyFree = anyFree || strand.particleCount > 1;
+  bool forced = scene.solver.gravity != glm::dvec3(0.0) || scene.motion.kind != AnimationKind::None;
+  return scene.solver.simulate && anyFree && forced;
+}
+
+void planSimulation(const Scene& scene, FramePlan& plan) {
+  uint64_t particles = plan.particleCount;
+  plan.buffers.push_back({"velocities", particles * sizeof(glm::vec4)});
+  plan.buffers.push_back({"strands", uint64_t(plan.strandCount) * sizeof(gpu::Strand)});
+  plan.buffers.push_back({"rest_lengths", particles * sizeof(float)});
+  if (plan.colliderCount > 0) plan.buffers.push_back({"colliders", uint64_t(plan.colliderCount) * sizeof(glm::vec4)});
+  if (plan.colliderCount > 0)
+    plan.pipelines.push_back({"simulate", {"simulate_colliders.comp"},
+                              {{"local_size", gpu::kSimulateLocalSize}, {"collider_count", plan.colliderCount}}});
+  else
+    plan.pipelines.push_back({"simulate", {"simulate.comp"}, {{"local_size", gpu::kSimulateLocalSize}}});
+  plan.passes.push_back({"simulation", {"simulate"}, scene.solver.substeps, 0});
+}
+
+void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
+  PassPlan pass{"rendering", {}, 0, 0};
+  if (plan.head == HeadShape::Sphere) {
+    plan.pipelines.push_back({"head_sphere", {"head.vert", "head.frag"}, {}});
+    pass.pipelines.push_back("head_sphere");
+  }
+  if (plan.head == HeadShape::Mesh) {
+    plan.pipelines.push_back({"head_mesh", {"mesh.vert", "head.frag"}, {}});
+    pass.pipelines.push_back("head_mesh");
+    plan.buffers.push_back({"mesh_positions", 0}); // sizes filled in by makePlan
+    plan.buffers.push_back({"mesh_normals", 0});
+    plan.buffers.push_back({"mesh_indices", uint64_t(plan.headIndexCount) * sizeof(uint32_t)});
+  }
+  if (plan.drawStrands) {
+    plan.pipelines.push_back({"strands",
+                              {"strands.vert", "strands.geom", "strands.frag"},
+                              {{"secondary_lobe", plan.secondaryLobe ? 1u : 0u}}});
+    pass.pipelines.push_back("strands");
+    plan.buffers.push_back({"segment_indices", uint64_t(plan.segmentCount) * 2 * sizeof(uint32_t)});
+    plan.buffers.push_back({"attributes", uint64_t(plan.particleCount) * sizeof(gpu::ParticleAttributes)});
+    uint64_t texture = uint64_t(kTextureSize) * kTextureSize * 4;
+    plan.images.push_back({"strand_texture", texture});
+    plan.images.push_back({"base_texture", texture});
+  }
+  plan.buffers.push_back({"material", sizeof(gpu::Material)});
+  pass.drawsPerFrame = uint32_t(pass.pipelines.size());
+  plan.passes.push_back(pass);
+  uint64_t pixels = uint64_t(scene.width) * scene.height;
+  plan.images.push_back({"resolved_color", pixels * 4});
+  if (samples > 1) plan.images.push_back({"msaa_color", pixels * 4 * samples});
+  plan.images.push_back({"depth", pixels * 4 * samples});
+}
+
+} // namespace
+
+bool FramePlan::hasBuffer(const std::string& name) const {
+  for (const BufferPlan& buffer : buffers)
+    if (buffer.name == name) return true;
+  return false;
+}
+
+uint64_t FramePlan::bufferBytes(const std::string& name) const {
+  for (const BufferPlan& buffer : buffers)
+    if (buffer.name == name) return buffer.bytes;
+  return 0;
+}
+
+const PipelinePlan* FramePlan::pipeline(const std::string& name) const {
+  for (const PipelinePlan& entry : pipelines)
+    if (entry.name == name) return &entry;
+  return nullptr;
+}
+
+FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& headMesh, uint32_t samples) {
+  FramePlan plan;
+  plan.strandCount = strands.strandCount();
+  plan.particleCount = strands.particleCount();
+  plan.segmentCount = uint32_t(segmentIndices(strands).size() / 2);
+  plan.simulate = sceneMoves(scene, strands);
+  plan.substeps = plan.simulate ? scene.solver.substeps : 0;
+  plan.colliderCount = plan.simulate ? uint32_t(scene.colliders.size()) : 0;
+  plan.drawStrands = plan.segmentCount > 0;
+  plan.head = scene.head.shape;
+  plan.headIndexCount = plan.head == HeadShape::Mesh ? uint32_t(headMesh.indices.size()) : 0;
+  plan.secondaryLobe = plan.drawStrands && scene.material.secondaryLobe;
+
+  uint64_t particles = plan.particleCount;
+  plan.buffers.push_back({"positions", particles * sizeof(glm::vec4)});
+  plan.buffers.push_back({"tangents", particles * sizeof(glm::vec4)});
+  if (plan.simulate) planSimulation(scene, plan);
+  planRendering(scene, plan, samples);
+  for (BufferPlan& buffer : plan.buffers)
+    if (buffer.name == "mesh_positions" || buffer.name == "mesh_normals")
+      buffer.bytes = uint64_t(headMesh.positions.size()) * sizeof(glm::vec4);
+  return plan;
+}
+
+nlohmann::json planToJson(const FramePlan& plan) {
+  nlohmann::json json;
+  json["strands"] = plan.strandCount;
+  json["particles"] = plan.particleCount;
+  json["segments"] = plan.segmentCount;
+  json["passes"] = nlohmann::json::array();
+  for (const PassPlan& pass : plan.passes) {
+    nlohmann::json entry = {{"name", pass.name}, {"pipelines", pass.pipelines}};
+    if (pass.name == "simulation")
+      entry["dispatches_per_frame"] = pass.dispatchesPerFrame;
+    else
+      entry["draws_per_frame"] = pass.drawsPerFrame;
+    json["passes"].push_back(entry);
+  }
+  json["pipelines"] = nlohmann::json::array();
+  for (const PipelinePlan& pipeline : plan.pipelines) {
+    nlohmann::json constants = nlohmann::json::object();
+    for (const auto& [name, value] : pipeline.constants)
+      constants[name] = value;
+    json["pipelines"].push_back({{"name", pipeline.name}, {"shaders", pipeline.shaders}, {"constants", constants}});
+  }
+  uint64_t total = 0;
+  json["buffers"] = nlohmann::json::array();
+  for (const BufferPlan& buffer : plan.buffers) {
+    json["buffers"].push_back({{"name", buffer.name}, {"bytes", buffer.bytes}});
+    total += buffer.bytes;
+  }
+  json["images"] = nlohmann::json::array();
+  for (const BufferPlan& image : plan.images) {
+    json["images"].push_back({{"name", image.name}, {"bytes", image.bytes}});
+    total += image.bytes;
+  }
+  json["total_bytes"] = total;
+  return json;
+}
+
+} // namespace hair

@@ -1,0 +1,61 @@
+// The frame plan: from a scene and its assets, what a frame records and what exists on the GPU.
+// Only what the scene needs is in it: no collider, no collision code (specialization constant 0)
+// and no collider buffer; no head mesh, no mesh pipeline or mesh buffers; the secondary lobe off,
+// compiled out of the fragment shader; a static scene, no simulation pass, pipeline or the buffers
+// only the simulation reads. Creation code asks the plan for every buffer's size, so what
+// `strands plan` prints is what is allocated.
+#pragma once
+#include "mesh.h"
+#include "scene.h"
+#include "strands.h"
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace hair {
+
+struct BufferPlan {
+  std::string name;
+  uint64_t bytes = 0;
+};
+
+struct PipelinePlan {
+  std::string name;
+  std::vector<std::string> shaders;
+  std::vector<std::pair<std::string, uint32_t>> constants; // specialization constants
+};
+
+struct PassPlan {
+  std::string name;                   // "simulation" or "rendering"
+  std::vector<std::string> pipelines;
+  uint32_t dispatchesPerFrame = 0;    // compute
+  uint32_t drawsPerFrame = 0;         // graphics
+};
+
+struct FramePlan {
+  bool simulate = false;
+  uint32_t substeps = 0;
+  uint32_t colliderCount = 0;
+  bool drawStrands = false;
+  HeadShape head = HeadShape::None;
+  bool secondaryLobe = false;
+  uint32_t strandCount = 0, particleCount = 0, segmentCount = 0, headIndexCount = 0;
+  std::vector<PassPlan> passes;
+  std::vector<PipelinePlan> pipelines;
+  std::vector<BufferPlan> buffers;
+  std::vector<BufferPlan> images; // textures and render targets
+
+  bool hasBuffer(const std::string& name) const;
+  uint64_t bufferBytes(const std::string& name) const; // 0 when absent
+  const PipelinePlan* pipeline(const std::string& name) const; // nullptr when absent
+};
+
+// `samples` is the MSAA count the render targets will use.
+FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& headMesh, uint32_t samples);
+nlohmann::json planToJson(const FramePlan& plan);
+
+} // namespace hair

@@ -1,0 +1,422 @@
+// The scene file reader. A Reader walks one JSON object with its dotted path, takes each known
+// field with its type and range, and at the end rejects any field it was not asked for.
+#include "scene_file.h"
+
+#include "shared.h"
+
+#include <cmath>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+namespace hair {
+namespace {
+
+using nlohmann::json;
+
+constexpr uint64_t kMaxParticles = 1ull << 26;
+
+std::string shortText(const json& value) {
+  std::string text = value.dump();
+  return text.size() > 40 ? text.substr(0, 37) + "..." : text;
+}
+
+class Reader {
+public:
+  Reader(const json& node, std::string path, std::string& error) : node_(node), path_(std::move(path)), error_(error) {}
+
+  bool ok() const { return error_.empty(); }
+  bool has(const char* key) const { return node_.contains(key); }
+
+  void number(const char* key, double& out, double low, double high, bool lowOpen = false) {
+    const json* value = take(key);
+    if (!value) return;
+    if (!value->is_number()) return fail(key, "must be a number (got " + shortText(*value) + ")");
+    double number = value->get<double>();
+    if (!std::isfinite(number)) return fail(key, "must be a finite number (got " + shortText(*value) + ")");
+    if (number < low || number > high || (lowOpen && number == low)) {
+      std::ostringstream range;
+      range << "must be " << (lowOpen ? "greater than " : "at least ") << low << " and at most " << high << " (got "
+            << shortText(*value) << ")";
+      return fail(key, range.str());
+    }
+    out = number;
+  }
+
+  void count(const char* key, uint32_t& out, uint64_t low, uint64_t high) {
+    const json* value = take(key);
+    if (!value) return;
+    bool integer = value->is_number_integer() ||
+                   (value->is_number_float() && std::floor(value->get<double>()) == value->get<double>());
+    double number = value->is_number() ? value->get<double>() : 0.0;
+    if (!integer || number < double(low) || number > double(high))
+      return fail(key, "must be an integer from " + std::to_string(low) + " to " + std::to_string(high) + " (got " +
+                           shortText(*value) + ")");
+    out = uint32_t(number);
+  }
+
+  void boolean(const char* key, bool& out) {
+    const json* value = take(key);
+    if (!value) return;
+    if (!value->is_boolean()) return fail(key, "must be true or false (got " + shortText(*value) + ")");
+    out = value->get<bool>();
+  }
+
+  void string(const char* key, std::string& out) {
+    const json* value = take(key);
+    if (!value) return;
+    if (!value->is_string() || value->get<std::string>().empty())
+      return fail(key, "must be a non-empty string (got " + shortText(*value) + ")");
+    out = value->get<std::string>();
+  }
+
+  void vec3(const char* key, glm::dvec3& out, double low = -1e4, double high = 1e4, bool nonZero = false) {
+    const json* value = take(key);
+    if (!value) return;
+    if (!value->is_array() || value->size() != 3)
+      return fail(key, "must be an array of 3 numbers (got " + shortText(*value) + ")");
+    glm::dvec3 result;
+    for (int i = 0; i < 3; ++i) {
+      const json& component = (*value)[i];
+      if (!component.is_number() || !std::isfinite(component.get<double>()) || component.get<double>() < low ||
+          component.get<double>() > high) {
+        std::ostringstream message;
+        message << "[" << i << "] must be a finite number from " << low << " to " << high << " (got "
+                << shortText(component) << ")";
+        return fail(key, message.str());
+      }
+      result[i] = component.get<double>();
+    }
+    if (nonZero && result == glm::dvec3(0.0)) return fail(key, "must not be the zero vector");
+    out = result;
+  }
+
+  // One of `choices`; returns its index, or -1 when absent or wrong.
+  int choice(const char* key, std::initializer_list<const char*> choices) {
+    const json* value = take(key);
+    if (!value) return -1;
+    std::string list;
+    int index = 0;
+    for (const char* name : choices) {
+      if (value->is_string() && value->get<std::string>() == name) return index;
+      list += std::string(index++ ? ", " : "") + "\"" + name + "\"";
+    }
+    fail(key, "must be one of " + list + " (got " + shortText(*value) + ")");
+    return -1;
+  }
+
+  // A nested object: `read` gets a Reader for it.
+  template <typename Read> void object(const char* key, Read read) {
+    const json* value = take(key);
+    if (!value) return;
+    if (!value->is_object()) return fail(key, "must be an object (got " + shortText(*value) + ")");
+    Reader child(*value, path(key), error_);
+    read(child);
+    child.finish();
+  }
+
+  // An array of objects: `read` gets a Reader for each element.
+  template <typename Read> void array(const char* key, size_t maxCount, Read read) {
+    const json* value = take(key);
+    if (!value) return;
+    if (!value->is_array()) return fail(key, "must be an array (got " + shortText(*value) + ")");
+    if (value->size() > maxCount)
+      return fail(key, "has " + std::to_string(value->size()) + " entries, at most " + std::to_string(maxCount));
+    for (size_t i = 0; i < value->size() && ok(); ++i) {
+      std::string element = path(key) + "[" + std::to_string(i) + "]";
+      if (!(*value)[i].is_object()) return failAt(element, "must be an object (got " + shortText((*value)[i]) + ")");
+      Reader child((*value)[i], element, error_);
+      read(child, i);
+      child.finish();
+    }
+  }
+
+  void finish() {
+    if (!ok()) return;
+    for (auto it = node_.begin(); it != node_.end(); ++it)
+      if (!taken_.count(it.key())) return failAt(path(it.key().c_str()), "unknown field");
+  }
+
+  void fail(const char* key, const std::string& message) { failAt(path(key), message); }
+  void failAt(const std::string& where, const std::string& message) {
+    if (ok()) error_ = where + ": " + message;
+  }
+
+private:
+  const json* take(const char* key) {
+    taken_.insert(key);
+    if (!ok() || !node_.contains(key)) return nullptr;
+    return &node_.at(key);
+  }
+  std::string path(const char* key) const { return path_.empty() ? key : path_ + "." + key; }
+
+  const json& node_;
+  std::string path_;
+  std::string& error_;
+  std::set<std::string> taken_;
+};
+
+void readTransform(Reader& r, Transform& transform) {
+  r.number("scale", transform.scale, 0.0, 1e6, true);
+  r.vec3("rotate_degrees", transform.rotateDegrees, -1e4, 1e4);
+  r.vec3("translate", transform.translate);
+}
+
+void readStrands(Reader& r, StrandSettings& strands) {
+  int source = r.choice("source", {"cap", "mesh", "file"});
+  if (source >= 0) strands.source = StrandSource(source);
+  r.count("count", strands.count, 1, kMaxParticles / 2);
+  r.count("particles", strands.particlesPerStrand, 2, 4096);
+  r.number("length", strands.lengthMeters, 0.0, 100.0, true);
+  r.vec3("region_axis", strands.regionAxis, -1e4, 1e4, true);
+  r.number("region_angle_degrees", strands.regionAngleDegrees, 0.0, 180.0, true);
+  r.count("seed", strands.seed, 0, 0xFFFFFFFFu);
+  r.string("file", strands.file);
+  r.object("transform", [&](Reader& t) { readTransform(t, strands.transform); });
+  if (r.ok() && strands.source == StrandSource::File && strands.file.empty())
+    r.fail("file", "is required when strands.source is \"file\"");
+  if (r.ok() && strands.source != StrandSource::File && r.has("file"))
+    r.fail("file", "is only read when strands.source is \"file\"");
+  if (r.ok() && uint64_t(strands.count) * strands.particlesPerStrand > kMaxParticles)
+    r.fail("count", std::to_string(uint64_t(strands.count) * strands.particlesPerStrand) +
+                        " particles (count x particles) is more than the limit of " + std::to_string(kMaxParticles));
+}
+
+void readHead(Reader& r, Head& head) {
+  int shape = r.choice("shape", {"sphere", "mesh", "none"});
+  if (shape >= 0) head.shape = HeadShape(shape);
+  r.number("radius", head.radiusMeters, 0.0, 1e3, true);
+  r.string("mesh", head.mesh);
+  r.object("transform", [&](Reader& t) { readTransform(t, head.transform); });
+  r.vec3("color", head.color, 0.0, 100.0);
+  if (r.ok() && head.shape == HeadShape::Mesh && head.mesh.empty())
+    r.fail("mesh", "is required when head.shape is \"mesh\"");
+}
+
+void readSolver(Reader& r, Solver& solver) {
+  r.boolean("simulate", solver.simulate);
+  r.number("dt", solver.frameSeconds, 0.0, 1.0, true);
+  r.count("substeps", solver.substeps, 1, 1000);
+  r.number("damping", solver.damping, 0.0, 1.0);
+  r.vec3("gravity", solver.gravity);
+}
+
+void readAnimation(Reader& r, HeadMotion& motion) {
+  int kind = r.choice("type", {"none", "swing", "keyframes"});
+  if (kind >= 0) motion.kind = AnimationKind(kind);
+  r.number("yaw_amplitude_degrees", motion.yawAmplitudeDegrees, 0.0, 180.0);
+  r.number("sway_amplitude", motion.swayAmplitudeMeters, 0.0, 100.0);
+  r.number("frequency", motion.frequencyHz, 0.0, 100.0);
+  r.boolean("loop", motion.loop);
+  if (r.has("keyframes")) motion.keyframes.clear();
+  r.array("keyframes", 4096, [&](Reader& k, size_t i) {
+    Keyframe key;
+    k.number("time", key.timeSeconds, 0.0, 1e6);
+    k.vec3("translate", key.translate);
+    k.vec3("rotate_degrees", key.rotateDegrees);
+    if (k.ok() && i > 0 && key.timeSeconds <= motion.keyframes.back().timeSeconds)
+      k.fail("time", "must be later than the previous keyframe's");
+    motion.keyframes.push_back(key);
+  });
+  if (r.ok() && motion.kind == AnimationKind::Keyframes && motion.keyframes.empty())
+    r.fail("keyframes", "needs at least one keyframe when animation.type is \"keyframes\"");
+}
+
+void readMaterial(Reader& r, MaterialSettings& m) {
+  r.number("diffuse_scale", m.diffuseScale, -100.0, 100.0);
+  r.number("diffuse_bias", m.diffuseBias, -100.0, 100.0);
+  r.vec3("diffuse_color", m.diffuseColor, 0.0, 100.0);
+  r.vec3("specular1_color", m.specularColor1, 0.0, 100.0);
+  r.number("shininess1", m.shininess1, 0.0, 10000.0);
+  r.boolean("secondary_lobe", m.secondaryLobe);
+  r.vec3("specular2_color", m.specularColor2, 0.0, 100.0);
+  r.number("shininess2", m.shininess2, 0.0, 10000.0);
+  r.number("primary_shift", m.primaryShift, -1.0, 1.0);
+  r.number("secondary_shift", m.secondaryShift, -1.0, 1.0);
+  r.number("shift_jitter", m.shiftJitter, 0.0, 1.0);
+  r.count("texture_seed", m.textureSeed, 0, 0xFFFFFFFFu);
+  r.number("texture_repeat", m.textureRepeat, 0.0, 1000.0, true);
+  r.vec3("base_color", m.baseColor, 0.0, 1.0);
+  r.number("root_width", m.rootWidthMeters, 0.0, 1.0, true);
+  r.number("tip_width", m.tipWidthMeters, 0.0, 1.0);
+}
+
+void readScene(Reader& r, Scene& scene) {
+  r.object("strands", [&](Reader& s) { readStrands(s, scene.strands); });
+  r.object("head", [&](Reader& h) { readHead(h, scene.head); });
+  if (r.has("colliders")) scene.colliders.clear(); // an empty list means no collider at all
+  r.array("colliders", gpu::kMaxColliders, [&](Reader& c, size_t) {
+    SphereCollider collider;
+    c.vec3("centre", collider.centre);
+    c.number("radius", collider.radiusMeters, 0.0, 1e3, true);
+    scene.colliders.push_back(collider);
+  });
+  r.object("solver", [&](Reader& s) { readSolver(s, scene.solver); });
+  r.object("animation", [&](Reader& a) { readAnimation(a, scene.motion); });
+  r.object("light", [&](Reader& l) {
+    l.vec3("direction", scene.light.direction, -1e4, 1e4, true);
+    l.vec3("color", scene.light.color, 0.0, 100.0);
+    l.number("intensity", scene.light.intensity, 0.0, 1000.0);
+    l.number("ambient", scene.light.ambient, 0.0, 100.0);
+  });
+  r.object("material", [&](Reader& m) { readMaterial(m, scene.material); });
+  r.object("camera", [&](Reader& c) {
+    c.vec3("eye", scene.camera.eye);
+    c.vec3("target", scene.camera.target);
+    c.number("fov_degrees", scene.camera.fovYDegrees, 0.0, 179.0, true);
+    c.number("near", scene.camera.nearMeters, 0.0, 1e3, true);
+    c.number("far", scene.camera.farMeters, 0.0, 1e7, true);
+    if (c.ok() && scene.camera.farMeters <= scene.camera.nearMeters) c.fail("far", "must be greater than camera.near");
+    if (c.ok() && scene.camera.eye == scene.camera.target) c.fail("target", "must differ from camera.eye");
+  });
+  r.object("output", [&](Reader& o) {
+    o.count("width", scene.width, 16, 16384);
+    o.count("height", scene.height, 16, 16384);
+  });
+  r.finish();
+}
+
+json vec(const glm::dvec3& v) {
+  return json::array({v.x, v.y, v.z});
+}
+
+json transformJson(const Transform& t) {
+  return {{"scale", t.scale}, {"rotate_degrees", vec(t.rotateDegrees)}, {"translate", vec(t.translate)}};
+}
+
+json strandsJson(const StrandSettings& s) {
+  const char* sources[] = {"cap", "mesh", "file"};
+  json j = {{"source", sources[int(s.source)]},
+            {"count", s.count},
+            {"particles", s.particlesPerStrand},
+            {"length", s.lengthMeters},
+            {"region_axis", vec(s.regionAxis)},
+            {"region_angle_degrees", s.regionAngleDegrees},
+            {"seed", s.seed},
+            {"transform", transformJson(s.transform)}};
+  if (s.source == StrandSource::File) j["file"] = s.file;
+  return j;
+}
+
+json materialJson(const MaterialSettings& m) {
+  return {{"diffuse_scale", m.diffuseScale},
+          {"diffuse_bias", m.diffuseBias},
+          {"diffuse_color", vec(m.diffuseColor)},
+          {"specular1_color", vec(m.specularColor1)},
+          {"shininess1", m.shininess1},
+          {"secondary_lobe", m.secondaryLobe},
+          {"specular2_color", vec(m.specularColor2)},
+          {"shininess2", m.shininess2},
+          {"primary_shift", m.primaryShift},
+          {"secondary_shift", m.secondaryShift},
+          {"shift_jitter", m.shiftJitter},
+          {"texture_seed", m.textureSeed},
+          {"texture_repeat", m.textureRepeat},
+          {"base_color", vec(m.baseColor)},
+          {"root_width", m.rootWidthMeters},
+          {"tip_width", m.tipWidthMeters}};
+}
+
+json animationJson(const HeadMotion& a) {
+  const char* kinds[] = {"none", "swing", "keyframes"};
+  json keys = json::array();
+  for (const Keyframe& k : a.keyframes)
+    keys.push_back(
+        {{"time", k.timeSeconds}, {"translate", vec(k.translate)}, {"rotate_degrees", vec(k.rotateDegrees)}});
+  return {{"type", kinds[int(a.kind)]},
+          {"yaw_amplitude_degrees", a.yawAmplitudeDegrees},
+          {"sway_amplitude", a.swayAmplitudeMeters},
+          {"frequency", a.frequencyHz},
+          {"loop", a.loop},
+          {"keyframes", keys}};
+}
+
+} // namespace
+
+json sceneToJson(const Scene& scene) {
+  const char* shapes[] = {"sphere", "mesh", "none"};
+  json head = {{"shape", shapes[int(scene.head.shape)]},
+               {"radius", scene.head.radiusMeters},
+               {"transform", transformJson(scene.head.transform)},
+               {"color", vec(scene.head.color)}};
+  if (scene.head.shape == HeadShape::Mesh) head["mesh"] = scene.head.mesh;
+  json colliders = json::array();
+  for (const SphereCollider& c : scene.colliders)
+    colliders.push_back({{"centre", vec(c.centre)}, {"radius", c.radiusMeters}});
+  const Solver& solver = scene.solver;
+  const Light& light = scene.light;
+  const Camera& camera = scene.camera;
+  return {{"strands", strandsJson(scene.strands)},
+          {"head", head},
+          {"colliders", colliders},
+          {"solver",
+           {{"simulate", solver.simulate},
+            {"dt", solver.frameSeconds},
+            {"substeps", solver.substeps},
+            {"damping", solver.damping},
+            {"gravity", vec(solver.gravity)}}},
+          {"animation", animationJson(scene.motion)},
+          {"light",
+           {{"direction", vec(light.direction)},
+            {"color", vec(light.color)},
+            {"intensity", light.intensity},
+            {"ambient", light.ambient}}},
+          {"material", materialJson(scene.material)},
+          {"camera",
+           {{"eye", vec(camera.eye)},
+            {"target", vec(camera.target)},
+            {"fov_degrees", camera.fovYDegrees},
+            {"near", camera.nearMeters},
+            {"far", camera.farMeters}}},
+          {"output", {{"width", scene.width}, {"height", scene.height}}}};
+}
+
+bool parseScene(const std::string& text, const std::string& name, const std::string& directory, Scene& scene,
+                std::string& error) {
+  json document;
+  try {
+    document = json::parse(text);
+  } catch (const json::parse_error& e) {
+    // nlohmann says "[json.exception.parse_error.101] parse error at line 1, column 25: why".
+    std::string what = e.what();
+    size_t at = what.find("at line ");
+    error = name + ": not valid JSON " + (at == std::string::npos ? "at byte " + std::to_string(e.byte) + ": " + what
+                                                                    : what.substr(at));
+    return false;
+  } catch (const json::exception& e) { // e.g. a number too large for a double
+    std::string what = e.what();
+    size_t end = what.find("] ");
+    error = name + ": not valid JSON: " + (end == std::string::npos ? what : what.substr(end + 2));
+    return false;
+  }
+  if (!document.is_object()) {
+    error = name + ": must be a JSON object (got " + shortText(document) + ")";
+    return false;
+  }
+  Scene result = defaultScene();
+  result.directory = directory;
+  std::string fieldError;
+  Reader reader(document, "", fieldError);
+  readScene(reader, result);
+  if (!fieldError.empty()) {
+    error = name + ": " + fieldError;
+    return false;
+  }
+  scene = result;
+  return true;
+}
+
+bool loadScene(const std::string& path, Scene& scene, std::string& error) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) {
+    error = path + ": cannot open the scene file";
+    return false;
+  }
+  std::stringstream text;
+  text << file.rdbuf();
+  size_t slash = path.find_last_of('/');
+  std::string directory = slash == std::string::npos ? "." : path.substr(0, slash);
+  return parseScene(text.str(), path, directory, scene, error);
+}
+
+} // namespace hair

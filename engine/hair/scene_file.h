@@ -1,0 +1,23 @@
+// Scene files: JSON (nlohmann-json) read into a Scene. Every field has the default of
+// defaultScene(); a file names only what differs. Unknown fields, wrong types, out-of-range or
+// non-finite values are errors naming the file, the field's path and the reason, e.g.
+//   scene.json: strands.count: must be an integer from 1 to 67108864 (got -3)
+// The schema is the README's table; `sceneToJson(defaultScene())` is samples/strands/scenes/default.json.
+#pragma once
+#include "scene.h"
+
+#include <nlohmann/json.hpp>
+
+#include <string>
+
+namespace hair {
+
+// Reads `path`; relative asset paths in it are taken from the file's folder.
+bool loadScene(const std::string& path, Scene& scene, std::string& error);
+// Parses scene JSON text; `name` is used in messages, `directory` for relative asset paths.
+bool parseScene(const std::string& text, const std::string& name, const std::string& directory, Scene& scene,
+                std::string& error);
+// Every field of `scene`, in the file format (what a scene file would say to produce it).
+nlohmann::json sceneToJson(const Scene& scene);
+
+} // namespace hair

@@ -1,0 +1,251 @@
+// Scene files and the frame plan: the shipped scenes parse, bad scene files get one clear error,
+// and the plan holds exactly what each scene needs.
+#include "support.h"
+
+#include "hair/assets.h"
+#include "hair/plan.h"
+#include "hair/scene_file.h"
+#include "hair/strand_files.h"
+
+#include <fstream>
+
+namespace {
+
+using namespace test;
+
+const std::string kScenes = STRANDS_SCENE_DIR;
+
+std::string parseError(const std::string& text) {
+  hair::Scene scene;
+  std::string error;
+  EXPECT_FALSE(hair::parseScene(text, "scene.json", ".", scene, error)) << text;
+  return error;
+}
+
+TEST(SceneFile, DefaultJsonIsTheBuiltInDefaultScene) {
+  hair::Scene scene;
+  std::string error;
+  ASSERT_TRUE(hair::loadScene(kScenes + "/default.json", scene, error)) << error;
+  EXPECT_EQ(hair::sceneToJson(scene), hair::sceneToJson(hair::defaultScene()));
+}
+
+TEST(SceneFile, WritingAndReadingASceneIsExact) {
+  hair::Scene scene = hair::defaultScene();
+  scene.strands.count = 123;
+  scene.solver.damping = 0.3;
+  scene.colliders.push_back({{0.1, 0.2, 0.3}, 0.05});
+  scene.motion.kind = hair::AnimationKind::Keyframes;
+  scene.motion.keyframes = {{0.0, {0, 0, 0}, {0, 0, 0}}, {1.0, {0.1, 0, 0}, {0, 90, 0}}};
+  scene.material.secondaryLobe = false;
+  hair::Scene back;
+  std::string error;
+  ASSERT_TRUE(hair::parseScene(hair::sceneToJson(scene).dump(), "x.json", ".", back, error)) << error;
+  EXPECT_EQ(hair::sceneToJson(back), hair::sceneToJson(scene));
+}
+
+TEST(SceneFile, EveryShippedSceneParses) {
+  for (const char* name : {"default", "long_hair", "pendulum", "sintel"}) {
+    hair::Scene scene;
+    std::string error;
+    EXPECT_TRUE(hair::loadScene(kScenes + "/" + name + ".json", scene, error)) << error;
+  }
+}
+
+TEST(SceneFile, BadScenesGetOneClearError) {
+  EXPECT_EQ(parseError("{\"strands\": {\"count\": 3,}}"),
+            "scene.json: not valid JSON at line 1, column 25: syntax error while parsing object key - unexpected '}'; "
+            "expected string literal");
+  EXPECT_EQ(parseError("[1, 2]"), "scene.json: must be a JSON object (got [1,2])");
+  EXPECT_EQ(parseError("{\"strand\": {}}"), "scene.json: strand: unknown field");
+  EXPECT_EQ(parseError("{\"strands\": {\"cuont\": 3}}"), "scene.json: strands.cuont: unknown field");
+  EXPECT_EQ(parseError("{\"strands\": {\"count\": -3}}"),
+            "scene.json: strands.count: must be an integer from 1 to 33554432 (got -3)");
+  EXPECT_EQ(parseError("{\"strands\": {\"count\": \"many\"}}"),
+            "scene.json: strands.count: must be an integer from 1 to 33554432 (got \"many\")");
+  EXPECT_EQ(parseError("{\"solver\": {\"dt\": 0}}"), "scene.json: solver.dt: must be greater than 0 and at most 1 (got 0)");
+  EXPECT_EQ(parseError("{\"solver\": {\"damping\": 1e999}}"),
+            "scene.json: not valid JSON: number overflow parsing '1e999'");
+  EXPECT_EQ(parseError("{\"solver\": {\"gravity\": [0, -9.81]}}"),
+            "scene.json: solver.gravity: must be an array of 3 numbers (got [0,-9.81])");
+  EXPECT_EQ(parseError("{\"head\": {\"shape\": \"cube\"}}"),
+            "scene.json: head.shape: must be one of \"sphere\", \"mesh\", \"none\" (got \"cube\")");
+  EXPECT_EQ(parseError("{\"head\": {\"shape\": \"mesh\"}}"), "scene.json: head.mesh: is required when head.shape is \"mesh\"");
+  EXPECT_EQ(parseError("{\"strands\": {\"source\": \"file\"}}"),
+            "scene.json: strands.file: is required when strands.source is \"file\"");
+  EXPECT_EQ(parseError("{\"colliders\": [{\"radius\": 0}]}"),
+            "scene.json: colliders[0].radius: must be greater than 0 and at most 1000 (got 0)");
+  EXPECT_EQ(parseError("{\"colliders\": [{\"center\": [0, 0, 0]}]}"), "scene.json: colliders[0].center: unknown field");
+  EXPECT_EQ(parseError("{\"animation\": {\"type\": \"keyframes\", \"keyframes\": [{\"time\": 1}, {\"time\": 0.5}]}}"),
+            "scene.json: animation.keyframes[1].time: must be later than the previous keyframe's");
+  EXPECT_EQ(parseError("{\"animation\": {\"type\": \"keyframes\"}}"),
+            "scene.json: animation.keyframes: needs at least one keyframe when animation.type is \"keyframes\"");
+  EXPECT_EQ(parseError("{\"strands\": {\"count\": 5000000, \"particles\": 64}}"),
+            "scene.json: strands.count: 320000000 particles (count x particles) is more than the limit of 67108864");
+  EXPECT_EQ(parseError("{\"camera\": {\"eye\": [0, 0, 1], \"target\": [0, 0, 1]}}"),
+            "scene.json: camera.target: must differ from camera.eye");
+}
+
+TEST(SceneFile, AMissingFileIsAnError) {
+  hair::Scene scene;
+  std::string error;
+  EXPECT_FALSE(hair::loadScene("/no/such/scene.json", scene, error));
+  EXPECT_EQ(error, "/no/such/scene.json: cannot open the scene file");
+}
+
+TEST(SceneFile, KeyframesInterpolateAndLoop) {
+  hair::Scene scene;
+  scene.motion.kind = hair::AnimationKind::Keyframes;
+  scene.motion.keyframes = {{0.0, {0, 0, 0}, {0, 0, 0}}, {2.0, {0.2, 0, 0}, {0, 90, 0}}};
+  glm::dmat4 half = hair::headTransform(scene, 1.0);
+  EXPECT_NEAR(half[3].x, 0.1, 1e-12);
+  glm::dvec3 x = glm::dvec3(half * glm::dvec4(1, 0, 0, 0));
+  EXPECT_NEAR(x.x, std::cos(glm::radians(45.0)), 1e-12);
+  EXPECT_NEAR(x.z, -std::sin(glm::radians(45.0)), 1e-12);
+  EXPECT_NEAR(hair::headTransform(scene, 3.0)[3].x, 0.1, 1e-12); // loops after 2 s
+}
+
+hair::FramePlan planFor(const hair::Scene& scene) {
+  hair::SceneAssets assets;
+  std::string error;
+  EXPECT_TRUE(hair::loadSceneAssets(scene, assets, error)) << error;
+  return hair::makePlan(scene, assets.strands, assets.headMesh, 4);
+}
+
+TEST(FramePlan, DefaultSceneHasCollisionTheHeadSphereAndBothLobes) {
+  hair::FramePlan plan = planFor(hair::defaultScene());
+  ASSERT_TRUE(plan.pipeline("simulate"));
+  EXPECT_EQ(plan.pipeline("simulate")->shaders, std::vector<std::string>{"simulate_colliders.comp"});
+  EXPECT_EQ(plan.colliderCount, 1u);
+  EXPECT_EQ(plan.bufferBytes("colliders"), 16u);
+  EXPECT_EQ(plan.bufferBytes("positions"), 6000u * 16u * 16u);
+  EXPECT_EQ(plan.bufferBytes("velocities"), 6000u * 16u * 16u);
+  EXPECT_EQ(plan.bufferBytes("segment_indices"), 6000u * 15u * 8u);
+  EXPECT_TRUE(plan.pipeline("head_sphere"));
+  EXPECT_FALSE(plan.pipeline("head_mesh"));
+  EXPECT_FALSE(plan.hasBuffer("mesh_positions"));
+  ASSERT_TRUE(plan.pipeline("strands"));
+  EXPECT_EQ(plan.pipeline("strands")->constants, (std::vector<std::pair<std::string, uint32_t>>{{"secondary_lobe", 1}}));
+}
+
+TEST(FramePlan, NoColliderMeansNoCollisionCodeAndNoColliderBuffer) {
+  hair::Scene scene = hair::defaultScene();
+  scene.colliders.clear();
+  hair::FramePlan plan = planFor(scene);
+  EXPECT_EQ(plan.pipeline("simulate")->shaders, std::vector<std::string>{"simulate.comp"});
+  EXPECT_FALSE(plan.hasBuffer("colliders"));
+  EXPECT_EQ(plan.colliderCount, 0u);
+}
+
+TEST(FramePlan, NoHeadMeansNoHeadPipeline) {
+  hair::Scene scene = hair::defaultScene();
+  scene.head.shape = hair::HeadShape::None;
+  hair::FramePlan plan = planFor(scene);
+  EXPECT_FALSE(plan.pipeline("head_sphere"));
+  EXPECT_FALSE(plan.pipeline("head_mesh"));
+  EXPECT_EQ(plan.passes.back().pipelines, std::vector<std::string>{"strands"});
+}
+
+TEST(FramePlan, SecondaryLobeOffIsCompiledOut) {
+  hair::Scene scene = hair::defaultScene();
+  scene.material.secondaryLobe = false;
+  EXPECT_EQ(planFor(scene).pipeline("strands")->constants,
+            (std::vector<std::pair<std::string, uint32_t>>{{"secondary_lobe", 0}}));
+}
+
+TEST(FramePlan, AStaticSceneRecordsNoSimulation) {
+  hair::Scene scene = hair::defaultScene();
+  scene.motion.kind = hair::AnimationKind::None;
+  scene.solver.gravity = glm::dvec3(0.0);
+  hair::FramePlan plan = planFor(scene);
+  EXPECT_FALSE(plan.simulate);
+  EXPECT_FALSE(plan.pipeline("simulate"));
+  for (const char* name : {"velocities", "strands", "rest_lengths", "colliders"}) EXPECT_FALSE(plan.hasBuffer(name)) << name;
+  EXPECT_TRUE(plan.hasBuffer("positions"));
+  EXPECT_TRUE(plan.hasBuffer("tangents"));
+  ASSERT_EQ(plan.passes.size(), 1u);
+  EXPECT_EQ(plan.passes[0].name, "rendering");
+  scene.solver.simulate = false; // the explicit switch does the same with gravity on
+  scene.solver.gravity = {0, -9.81, 0};
+  EXPECT_FALSE(planFor(scene).simulate);
+}
+
+TEST(FramePlan, PlanCommandPrintsTheJson) {
+  CommandResult result = runStrands("plan --scene '" + kScenes + "/pendulum.json'");
+  ASSERT_EQ(result.status, 0) << result.output;
+  nlohmann::json plan = nlohmann::json::parse(result.output);
+  EXPECT_EQ(plan["strands"], 1);
+  EXPECT_EQ(plan["particles"], 2);
+  std::vector<std::string> pipelines;
+  for (const auto& pipeline : plan["pipelines"]) pipelines.push_back(pipeline["name"]);
+  EXPECT_EQ(pipelines, (std::vector<std::string>{"simulate", "strands"}));
+  EXPECT_EQ(plan["buffers"][0]["name"], "positions");
+  EXPECT_EQ(plan["buffers"][0]["bytes"], 32);
+}
+
+TEST(FramePlan, ABadSceneFileFailsTheCommandWithStatusTwoAndWritesNothing) {
+  std::string scene = std::string(STRANDS_TEST_OUTPUT_DIR) + "/bad_scene.json";
+  std::ofstream(scene) << "{\"solver\": {\"substeps\": 0}}";
+  std::string out = std::string(STRANDS_TEST_OUTPUT_DIR) + "/bad_scene.png";
+  std::remove(out.c_str());
+  CommandResult result = runStrands("render --scene '" + scene + "' --out '" + out + "'");
+  EXPECT_EQ(result.status, 2);
+  EXPECT_NE(result.output.find("strands render: " + scene + ": solver.substeps: must be an integer from 1 to 1000 (got 0)"),
+            std::string::npos) << result.output;
+  EXPECT_FALSE(std::ifstream(out).good());
+}
+
+TEST(FramePlan, ABadAssetFailsTheCommandWithStatusTwoAndWritesNothing) {
+  std::string dir = STRANDS_TEST_OUTPUT_DIR;
+  std::vector<uint8_t> truncated(100, 0); // shorter than a .tfx header
+  std::string error;
+  ASSERT_TRUE(hair::writeFileBytes(dir + "/truncated.tfx", truncated, error)) << error;
+  std::ofstream(dir + "/truncated.json") << "{\"strands\": {\"source\": \"file\", \"file\": \"truncated.tfx\"}}";
+  std::string out = dir + "/truncated.png";
+  std::remove(out.c_str());
+  CommandResult result = runStrands("render --scene '" + dir + "/truncated.json' --out '" + out + "'");
+  EXPECT_EQ(result.status, 2);
+  EXPECT_NE(result.output.find("strands render: " + dir + "/truncated.tfx: "), std::string::npos) << result.output;
+  EXPECT_FALSE(std::ifstream(out).good());
+}
+
+// The mesh emitter: strands grow from a glTF mesh (a 1 m square facing +y, raised to y = 0.5),
+// rooted on its surface and pointing along its normal.
+TEST(SceneAssets, StrandsGrowOverTheHeadMesh) {
+  hair::Mesh square;
+  square.positions = {{-0.5f, 0, -0.5f}, {0.5f, 0, -0.5f}, {0.5f, 0, 0.5f}, {-0.5f, 0, 0.5f}};
+  square.normals.assign(4, glm::vec3(0, 1, 0));
+  square.indices = {0, 2, 1, 0, 3, 2};
+  std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/square.glb";
+  std::string error;
+  ASSERT_TRUE(hair::writeGltf(path, square, true, error)) << error;
+  hair::Scene scene;
+  scene.head.shape = hair::HeadShape::Mesh;
+  scene.head.mesh = path;
+  scene.head.transform.translate = {0, 0.5, 0};
+  scene.strands.source = hair::StrandSource::Mesh;
+  scene.strands.count = 50;
+  scene.strands.regionAxis = {0, 1, 0};
+  scene.strands.regionAngleDegrees = 10;
+  scene.motion.kind = hair::AnimationKind::None;
+  hair::SceneAssets assets;
+  ASSERT_TRUE(hair::loadSceneAssets(scene, assets, error)) << error;
+  ASSERT_EQ(assets.strands.strandCount(), 50u);
+  for (const gpu::Strand& strand : assets.strands.strands) {
+    glm::vec4 root = assets.strands.positions[strand.firstParticle];
+    glm::vec4 tip = assets.strands.positions[strand.firstParticle + strand.particleCount - 1];
+    EXPECT_NEAR(root.y, 0.5, 1e-6);
+    EXPECT_LE(std::abs(root.x), 0.5 + 1e-6);
+    EXPECT_LE(std::abs(root.z), 0.5 + 1e-6);
+    EXPECT_NEAR(tip.y - root.y, scene.strands.lengthMeters, 1e-5);
+  }
+  hair::FramePlan plan = hair::makePlan(scene, assets.strands, assets.headMesh, 1);
+  ASSERT_TRUE(plan.pipeline("head_mesh"));
+  EXPECT_EQ(plan.bufferBytes("mesh_positions"), 4u * 16u);
+  EXPECT_EQ(plan.bufferBytes("mesh_indices"), 6u * 4u);
+  // Facing away from the region: no triangle qualifies, and the error says so.
+  scene.strands.regionAxis = {0, -1, 0};
+  EXPECT_FALSE(hair::loadSceneAssets(scene, assets, error));
+  EXPECT_NE(error.find("strands.region: no head-mesh triangle faces within 10"), std::string::npos) << error;
+}
+
+} // namespace
