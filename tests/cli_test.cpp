@@ -36,6 +36,9 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
   expectUsageError("render --strands 40000000 --particles 16",
                    "strands render: --strands x --particles: 640000000 particles is more than the limit");
   expectUsageError("render --device 99 --frames 1", "strands render: --device: no device 99");
+  expectUsageError("plan --scene '" STRANDS_SCENE_DIR "/sintel.json' --strands 10",
+                   "strands plan: --strands: the scene's strands come from a file (strands.source is \"file\")");
+  expectUsageError("plan --scene /no/such.json", "strands plan: /no/such.json: cannot open the scene file");
 }
 
 TEST(Cli, HelpListsTheOptionsAndSucceeds) {

@@ -197,6 +197,9 @@ Parse parseOptions(int argc, char** argv, Options& options, std::string& message
       value = argv[++i];
     }
     std::string error = match->apply(options, value);
+    bool emitterFlag = argument == "--strands" || argument == "--particles" || argument == "--length";
+    if (error.empty() && emitterFlag && options.scene.strands.source == hair::StrandSource::File)
+      error = "the scene's strands come from a file (strands.source is \"file\"), so there is nothing to grow";
     if (!error.empty()) {
       message = prefix + match->name + ": " + error;
       return Parse::Error;
