@@ -53,5 +53,5 @@ void main() {
   vec3 colorSpecular1 = base * gloss * specular1 * material.specularColor1.rgb;
   vec3 colorSpecular2 = base * gloss * noise * specular2 * material.specularColor2.rgb;
   vec3 color = material.lightColor.w * material.lightColor.rgb * (colorDiffuse + colorSpecular1 + colorSpecular2);
-  outColor = vec4(color + material.params.z * base, 1.0);
+  outColor = vec4(color, 1.0);
 }

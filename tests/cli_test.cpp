@@ -38,6 +38,8 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
   expectUsageError("render --device 99 --frames 1", "strands render: --device: no device 99");
   expectUsageError("plan --scene '" STRANDS_SCENE_DIR "/sintel.json' --strands 10",
                    "strands plan: --strands: the scene's strands come from a file (strands.source is \"file\")");
+  expectUsageError("render --width 16384 --height 16384 --strands 10 --frames 1",
+                   "strands render: the scene needs");
   expectUsageError("plan --scene /no/such.json", "strands plan: /no/such.json: cannot open the scene file");
 }
 

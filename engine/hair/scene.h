@@ -83,7 +83,7 @@ struct Light {
   glm::dvec3 direction = {0.45, 0.75, 0.3}; // toward the light, world space (normalized on use)
   glm::dvec3 color = {1.0, 0.97, 0.92};
   double intensity = 1.1;
-  double ambient = 0.12;
+  double ambient = 0.12; // the head's only: the hair shader is the slides' model exactly
 };
 
 struct MaterialSettings {

@@ -4,6 +4,8 @@
 #include "vk/check.h"
 #include "vk/resources.h"
 
+#include <algorithm>
+
 namespace app {
 namespace {
 
@@ -80,6 +82,32 @@ void recordPresentBlit(VkCommandBuffer cmd, const App& app, const FrameRequest& 
                    VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_NONE);
 }
 
+// Whether the plan's buffers and images fit the device, so that an oversized scene is a clear
+// error rather than a failed allocation.
+bool fitsDevice(const vk::Context& context, const hair::FramePlan& plan, std::string& error) {
+  VkDeviceSize heap = 0;
+  for (uint32_t i = 0; i < context.memory.memoryHeapCount; ++i)
+    if (context.memory.memoryHeaps[i].flags & VK_MEMORY_HEAP_DEVICE_LOCAL_BIT)
+      heap = std::max(heap, context.memory.memoryHeaps[i].size);
+  uint64_t total = 0;
+  for (const hair::BufferPlan& buffer : plan.buffers) {
+    total += buffer.bytes;
+    if (buffer.bytes > context.properties.limits.maxStorageBufferRange) {
+      error = "the scene's " + buffer.name + " buffer needs " + std::to_string(buffer.bytes) +
+              " bytes, more than the device's largest storage buffer (" +
+              std::to_string(context.properties.limits.maxStorageBufferRange) + " bytes)";
+      return false;
+    }
+  }
+  for (const hair::BufferPlan& image : plan.images) total += image.bytes;
+  if (total > heap / 10 * 9) {
+    error = "the scene needs " + std::to_string(total >> 20) + " MiB of GPU memory, more than 90% of the device's " +
+            std::to_string(heap >> 20) + " MiB";
+    return false;
+  }
+  return true;
+}
+
 } // namespace
 
 Created createApp(App& app, const AppOptions& options, std::string& error) {
@@ -95,6 +123,7 @@ Created createApp(App& app, const AppOptions& options, std::string& error) {
   if (!vk::createDevice(app.context, options.context, surface, error))
     return options.context.deviceIndex >= 0 ? Created::BadInput : Created::Failed;
   app.plan = hair::makePlan(app.scene, app.assets.strands, app.assets.headMesh, app.context.maxColorDepthSamples);
+  if (!fitsDevice(app.context, app.plan, error)) return Created::BadInput;
   app.simulation = hair::createSimulation(app.context, app.plan, app.assets.strands, app.scene.colliders);
   app.renderer = hair::createRenderer(app.context, app.plan, app.assets.strands, app.assets.headMesh, app.scene);
   createFrames(app);
