@@ -9,6 +9,7 @@ add_dependencies(strands_vk strands_shaders)
 
 add_library(strands_hair STATIC
   hair/scene.cpp hair/strands.cpp hair/reference.cpp hair/simulation.cpp hair/textures.cpp
-  hair/renderer.cpp hair/strand_files.cpp hair/mesh.cpp hair/assets.cpp hair/plan.cpp hair/scene_file.cpp)
+  hair/renderer.cpp hair/strand_files.cpp hair/mesh.cpp hair/assets.cpp hair/plan.cpp hair/scene_file.cpp
+  hair/pendulum_ode.cpp hair/xpbd_reference.cpp hair/metrics.cpp)
 target_include_directories(strands_hair PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/shaders)
-target_link_libraries(strands_hair PUBLIC strands_vk nlohmann_json::nlohmann_json)
+target_link_libraries(strands_hair PUBLIC strands_vk nlohmann_json::nlohmann_json Boost::headers)

@@ -2,6 +2,7 @@
 # so that editing an included header rebuilds the shaders that include it.
 set(STRANDS_SHADER_OUTPUT_DIR ${CMAKE_BINARY_DIR}/shaders CACHE INTERNAL "")
 file(GLOB shader_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.*.glsl)
+# Stage files are name.stage.glsl; other .glsl files (simulate_pbd.glsl, ...) are included pieces.
 
 set(spirv_outputs)
 # strands_shader(<source> <stem> [defines...]): one SPIR-V module `${stem}.spv`.

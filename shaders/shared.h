@@ -28,6 +28,10 @@ SHARED_CONST kBindingTangents = 2;   // vec4[particles]: xyz unit tangent root t
 SHARED_CONST kBindingStrands = 3;    // Strand[strands]
 SHARED_CONST kBindingRestLengths = 4; // float[particles]: rest length of the segment ending here
 SHARED_CONST kBindingColliders = 5;   // vec4[colliders]: xyz centre in head space, w radius (metres)
+SHARED_CONST kBindingRestPose = 6;    // vec4[particles]: rest position in head space (resets, bending)
+SHARED_CONST kBindingPrevious = 7;    // vec4[particles]: positions before the step (PBD and XPBD)
+SHARED_CONST kBindingScratch = 8;     // vec4[particles]: XPBD multipliers (x stretch, y bend) or Jacobi sums
+SHARED_CONST kBindingStats = 9;       // StrandStats[strands], diagnostics on
 
 // Descriptor bindings of the strand renderer (set 0, push descriptors).
 SHARED_CONST kBindingRenderPositions = 0;
@@ -47,6 +51,10 @@ SHARED_CONST kHeadSlices = 64;
 SHARED_CONST kSpecLocalSize = 0;       // simulate.comp: local_size_x
 SHARED_CONST kSpecColliderCount = 1;   // simulate_colliders.comp: spheres to collide with
 SHARED_CONST kSpecSecondaryLobe = 2;   // strands.frag: 1 = the secondary specular lobe is shaded
+SHARED_CONST kSpecSolver = 3;          // simulate.comp: kSolver*
+SHARED_CONST kSpecIterations = 4;      // simulate.comp: PBD and XPBD iterations per substep
+SHARED_CONST kSpecBending = 5;         // simulate.comp: 1 = bending constraints (PBD and XPBD)
+SHARED_CONST kSpecStats = 6;           // simulate.comp: 1 = write StrandStats
 SHARED_CONST kMaxColliders = 64;       // a scene lists at most this many spheres
 
 struct Strand {
@@ -66,12 +74,38 @@ struct ParticleAttributes {
 
 // Push constants of one simulation step (one substep).
 struct StepParams {
-  mat4 headTransform;   // head space to world at the end of this step
+  mat4 headTransform;   // head space to simulation space at the end of this step
   vec4 gravityDt;       // xyz gravity m/s^2, w: step dt in seconds
+  vec4 guards;          // x: teleport distance (m): a root that jumps further resets its strand
   float damping;        // DFTL s_damping in [0, 1]
   uint strandCount;
-  uint writeTangents;   // 1 on the last substep of a frame
+  uint flags;           // kStepWriteTangents | kStepWriteStats
+  float velocityDecay;  // exp(-damping_per_second * dt): explicit, dt-aware damping
+  float stretchCompliance; // XPBD alpha of the distance constraints (m/N)
+  float bendCompliance;    // XPBD alpha of the bending constraints (distance to the particle two ahead)
+  float relaxation;        // Jacobi over-relaxation
   uint pad;
+};
+
+SHARED_CONST kStepWriteTangents = 1; // the last substep of a frame
+SHARED_CONST kStepWriteStats = 2;    // the last substep, when diagnostics are on
+
+// Solvers (specialization constant kSpecSolver).
+SHARED_CONST kSolverDftl = 0;        // DFTL; plain FTL is DFTL with damping 0
+SHARED_CONST kSolverPbdGaussSeidel = 1;
+SHARED_CONST kSolverPbdJacobi = 2;
+SHARED_CONST kSolverXpbd = 3;
+
+// Per-strand diagnostics of the last substep, read back a frame later (no stall).
+struct StrandStats {
+  float maxStretch;     // max |l/l0 - 1|
+  float maxPenetration; // metres into any collider (0 when none)
+  float kinetic;        // sum of 1/2 m |u|^2 with the realized velocity u (unit mass per free particle)
+  float potential;      // sum of -m g.x (relative to the simulation origin)
+  float maxSpeed;       // max |u|, realized
+  uint nonFinite;       // 1 when the strand was reset for a NaN/Inf this substep
+  uint teleported;      // 1 when the strand was reset for a root jump this substep
+  uint penetrating;     // particles inside a collider after the step
 };
 
 // Push constants of the strand draw.
@@ -101,7 +135,8 @@ struct Material {
 #ifdef __cplusplus
 static_assert(sizeof(Strand) == 48, "Strand must match std430");
 static_assert(sizeof(ParticleAttributes) == 8, "ParticleAttributes must match std430");
-static_assert(sizeof(StepParams) == 96, "StepParams must match the push-constant block");
+static_assert(sizeof(StepParams) == 128, "StepParams must match the push-constant block");
+static_assert(sizeof(StrandStats) == 32, "StrandStats must match std430");
 static_assert(sizeof(DrawParams) <= 128, "DrawParams must fit the guaranteed 128 bytes");
 static_assert(sizeof(HeadDrawParams) <= 128, "HeadDrawParams must fit the guaranteed 128 bytes");
 static_assert(sizeof(Material) == 112, "Material must match std140");

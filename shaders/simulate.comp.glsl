@@ -1,22 +1,39 @@
-// One DFTL step (Mueller et al. 2012) for one strand per invocation, in place in the storage
-// buffers: predict under gravity, follow the leader from root to tip with the head-sphere collision
-// resolved inside the sweep (so lengths stay exact), then the velocity with the DFTL correction
-// s_damping * (-d_{i+1}) / dt, and on a frame's last substep the tangents the renderer reads.
-// The CPU reference (engine/hair/reference.cpp) is the same algorithm in double precision.
-// Built twice: simulate.comp without collisions, simulate_colliders.comp with -DCOLLIDERS (a
+// One simulation substep for one strand per invocation, in place in the storage buffers.
+//
+// DFTL (Mueller et al. 2012): predict under gravity, follow the leader from root to tip with the
+// collider spheres resolved inside the sweep (so lengths stay exact), then the velocity with the
+// DFTL correction s_damping * (-d_{i+1}) / dt. PBD (Gauss-Seidel or Jacobi) and XPBD: predict, then
+// `kIterations` passes over the distance constraints (and the bending constraints to the particle
+// two ahead), the spheres as inequality constraints, and the velocity from the realized motion.
+// Every solver ends with the same guards and outputs: a strand with a non-finite particle, or whose
+// root jumped more than the teleport distance, is put back to its rest pose on the head (and
+// counted); tangents on a frame's last substep; realized-velocity diagnostics when asked.
+//
+// The CPU reference (engine/hair/reference.cpp) is the same algorithm in double precision. Built
+// twice: simulate.comp without collisions, simulate_colliders.comp with -DCOLLIDERS (a
 // specialization constant then sets the sphere count). Validation checks descriptors against the
-// unspecialized module, so a scene without colliders needs a module without the collider buffer.
+// unspecialized module, so a scene without colliders needs a module without the collider buffer;
+// the buffers only some solvers use (previous positions, scratch, stats) are declared in every
+// module and bound to a stand-in when the plan has no such buffer: specialization removes the code.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
 
 layout(local_size_x_id = 0) in; // kSpecLocalSize
+layout(constant_id = 3) const uint kSolver = kSolverDftl;
+layout(constant_id = 4) const uint kIterations = 1;
+layout(constant_id = 5) const bool kBending = false;
+layout(constant_id = 6) const bool kStats = false;
 
 layout(std430, binding = kBindingPositions) buffer Positions { vec4 positions[]; };
 layout(std430, binding = kBindingVelocities) buffer Velocities { vec4 velocities[]; };
 layout(std430, binding = kBindingTangents) writeonly buffer Tangents { vec4 tangents[]; };
 layout(std430, binding = kBindingStrands) readonly buffer Strands { Strand strands[]; };
 layout(std430, binding = kBindingRestLengths) readonly buffer RestLengths { float restLengths[]; };
+layout(std430, binding = kBindingRestPose) readonly buffer RestPose { vec4 restPose[]; };
+layout(std430, binding = kBindingPrevious) buffer Previous { vec4 previous[]; };
+layout(std430, binding = kBindingScratch) buffer Scratch { vec4 scratch[]; };
+layout(std430, binding = kBindingStats) writeonly buffer Stats { StrandStats stats[]; };
 #ifdef COLLIDERS // the simulate_colliders.comp variant; without it there is no collision code or buffer
 layout(constant_id = 1) const uint kColliderCount = 1; // kSpecColliderCount
 layout(std430, binding = kBindingColliders) readonly buffer Colliders { vec4 colliders[]; };
@@ -25,6 +42,8 @@ layout(std430, binding = kBindingColliders) readonly buffer Colliders { vec4 col
 layout(push_constant) uniform Push { StepParams step; };
 
 #include "safe_math.glsl"
+
+const bool kPbd = kSolver != kSolverDftl;
 
 // Moves q (a point at distance `len` from the settled particle a) out of a collider sphere while
 // keeping |q - a| = len: the nearest point on the circle where both spheres meet. When no point at
@@ -45,65 +64,69 @@ vec3 collideSphere(vec3 a, vec3 q, float len, vec3 centre, float radius) {
   return centre + safeNormalize(fromCentre, vec3(0.0, 1.0, 0.0)) * radius;
 }
 
-void writeTangents(uint first, uint count, vec3 fallback) {
-  vec3 previous = positions[first].xyz;
-  vec3 current = previous;
-  for (uint i = 0; i < count; ++i) {
-    vec3 next = positions[first + min(i + 1, count - 1)].xyz;
-    vec3 tangent = safeNormalize(next - previous, fallback);
-    tangents[first + i] = vec4(tangent, 0.0);
-    fallback = tangent;
-    previous = current;
-    current = next;
-  }
+// Swept guard: if the motion from `from` to `to` passes through a sphere and out the other side (a
+// fast particle tunnelling in one step), stop the motion where it enters. Motion that ends inside
+// is left to the projection, so particles resting on a sphere still slide.
+vec3 sweptSphere(vec3 from, vec3 to, vec3 centre, float radius) {
+  vec3 motion = to - from;
+  float a = dot(motion, motion);
+  vec3 offset = from - centre;
+  float b = dot(offset, motion);
+  float c = dot(offset, offset) - radius * radius;
+  vec3 end = to - centre;
+  if (dot(end, end) < radius * radius) return to; // ends inside: the projection handles it
+  // Short moves cannot tunnel (the projection catches them); this also keeps sliding particles free.
+  if (a < 0.0625 * radius * radius || c <= 0.0 || b >= 0.0) return to; // short, starting inside, moving away
+  float discriminant = b * b - a * c;
+  if (discriminant <= 0.0) return to;
+  float entry = (-b - sqrt(discriminant)) / a;
+  return entry < 1.0 ? from + motion * entry : to;
 }
+
+// Pushes p out of every sphere (the PBD solvers' inequality constraints).
+vec3 pushOutOfSpheres(vec3 p) {
+#ifdef COLLIDERS
+  for (uint c = 0; c < kColliderCount; ++c) {
+    vec3 centre = (step.headTransform * vec4(colliders[c].xyz, 1.0)).xyz;
+    vec3 fromCentre = p - centre;
+    float radius = colliders[c].w;
+    if (dot(fromCentre, fromCentre) < radius * radius)
+      p = centre + safeNormalize(fromCentre, vec3(0.0, 1.0, 0.0)) * radius;
+  }
+#endif
+  return p;
+}
+
+vec3 rootPosition(uint strandIndex) {
+  return (step.headTransform * vec4(strands[strandIndex].rootLocal.xyz, 1.0)).xyz;
+}
+
+#include "simulate_dftl.glsl"
+#include "simulate_pbd.glsl"
+#include "simulate_guards.glsl"
 
 void main() {
   uint strandIndex = gl_GlobalInvocationID.x;
   if (strandIndex >= step.strandCount) return;
   uint first = strands[strandIndex].firstParticle;
   uint count = strands[strandIndex].particleCount;
-  if (count == 0) return;
-
   float dt = step.gravityDt.w;
-  vec3 gravity = step.gravityDt.xyz;
-  float damping = step.damping;
+  if (count == 0 || !(dt > 0.0)) return; // dt is validated on input; never divide by a bad one
 
-  // The root is kinematic: it follows the head.
-  vec3 root = (step.headTransform * vec4(strands[strandIndex].rootLocal.xyz, 1.0)).xyz;
+  vec3 root = rootPosition(strandIndex);
   vec3 rootOld = positions[first].xyz;
-  positions[first].xyz = root;
-  velocities[first].xyz = (root - rootOld) / dt;
-  vec3 direction = normalize(mat3(step.headTransform) * strands[strandIndex].directionLocal.xyz);
-
-  vec3 leader = root;   // settled position of particle i-1
-  vec3 leaderOld = root; // its position before this step
-  for (uint i = 1; i < count; ++i) {
-    uint k = first + i;
-    vec3 x = positions[k].xyz;
-    vec3 predicted = x + dt * velocities[k].xyz + dt * dt * gravity;
-    float len = restLengths[k];
-    vec3 q = leader + len * safeNormalize(predicted - leader, direction);
-#ifdef COLLIDERS
-    for (uint c = 0; c < kColliderCount; ++c) {
-      vec3 centre = (step.headTransform * vec4(colliders[c].xyz, 1.0)).xyz;
-      q = collideSphere(leader, q, len, centre, colliders[c].w);
-    }
-#endif
-    vec3 correction = q - predicted; // d_i
-    if (i >= 2) {
-      uint j = k - 1;
-      velocities[j].xyz = (leader - leaderOld) / dt - damping * correction / dt;
-    }
-    positions[k].xyz = q;
-    direction = safeNormalize(q - leader, direction);
-    leaderOld = x;
-    leader = q;
+  bool teleported = distance(root, rootOld) > step.guards.x;
+  vec2 motion = vec2(0.0); // realized kinetic energy and max speed
+  if (teleported) resetToRestPose(first, count);
+  else if (kPbd) motion = pbdStep(strandIndex, first, count, root, rootOld);
+  else motion = dftlStep(strandIndex, first, count, root, rootOld);
+  bool nonFinite = !strandIsFinite(first, count);
+  if (nonFinite) {
+    resetToRestPose(first, count);
+    motion = vec2(0.0);
   }
-  if (count >= 2) velocities[first + count - 1].xyz = (leader - leaderOld) / dt; // d_{n+1} = 0
 
-  if (step.writeTangents != 0) {
-    vec3 rootDirection = normalize(mat3(step.headTransform) * strands[strandIndex].directionLocal.xyz);
-    writeTangents(first, count, rootDirection);
-  }
+  vec3 rootDirection = safeNormalize(mat3(step.headTransform) * strands[strandIndex].directionLocal.xyz, vec3(0, -1, 0));
+  if ((step.flags & kStepWriteTangents) != 0) writeTangents(first, count, rootDirection);
+  if (kStats && (step.flags & kStepWriteStats) != 0) writeStats(strandIndex, first, count, motion, nonFinite, teleported);
 }

@@ -28,7 +28,7 @@ bool growOverMesh(const Scene& scene, const Mesh& mesh, StrandSet& set, std::str
             " degrees of the region axis";
     return false;
   }
-  glm::dmat4 head = headTransform(scene, 0.0);
+  glm::dmat4 head = simulationTransform(scene, 0.0);
   double segment = settings.lengthMeters / (settings.particlesPerStrand - 1);
   std::vector<glm::dvec3> points(settings.particlesPerStrand);
   for (const SurfacePoint& root : roots) {
@@ -43,7 +43,7 @@ bool readStrandFile(const Scene& scene, StrandSet& set, std::string& error) {
   StrandFile file;
   if (!loadStrandFile(resolvePath(scene, scene.strands.file), file, error)) return false;
   glm::dmat4 place = transformMatrix(scene.strands.transform);
-  glm::dmat4 head = headTransform(scene, 0.0);
+  glm::dmat4 head = simulationTransform(scene, 0.0);
   std::vector<glm::dvec3> points;
   for (const std::vector<glm::dvec3>& strand : file.strands) {
     points.clear();
@@ -69,7 +69,7 @@ bool loadSceneAssets(const Scene& scene, SceneAssets& assets, std::string& error
   }
   switch (scene.strands.source) {
   case StrandSource::Cap:
-    assets.strands = growSphereCap(scene.strands, scene.head.radiusMeters, headTransform(scene, 0.0));
+    assets.strands = growSphereCap(scene.strands, scene.head.radiusMeters, simulationTransform(scene, 0.0));
     return true;
   case StrandSource::Mesh: return growOverMesh(scene, assets.headMesh, assets.strands, error);
   case StrandSource::File: return readStrandFile(scene, assets.strands, error);

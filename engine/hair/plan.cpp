@@ -8,6 +8,15 @@
 namespace hair {
 namespace {
 
+uint32_t gpuSolver(SolverMethod method) {
+  switch (method) {
+  case SolverMethod::PbdGaussSeidel: return gpu::kSolverPbdGaussSeidel;
+  case SolverMethod::PbdJacobi: return gpu::kSolverPbdJacobi;
+  case SolverMethod::Xpbd: return gpu::kSolverXpbd;
+  default: return gpu::kSolverDftl; // FTL is DFTL with s_damping = 0
+  }
+}
+
 bool sceneMoves(const Scene& scene, const StrandSet& strands) {
   bool anyFree = false;
   for (const gpu::Strand& strand : strands.strands)
@@ -21,13 +30,21 @@ void planSimulation(const Scene& scene, FramePlan& plan) {
   plan.buffers.push_back({"velocities", particles * sizeof(glm::vec4)});
   plan.buffers.push_back({"strands", uint64_t(plan.strandCount) * sizeof(gpu::Strand)});
   plan.buffers.push_back({"rest_lengths", particles * sizeof(float)});
+  plan.buffers.push_back({"rest_pose", particles * sizeof(glm::vec4)});
+  bool pbd = isPbdFamily(plan.solver);
+  if (pbd) plan.buffers.push_back({"previous", particles * sizeof(glm::vec4)});
+  bool scratch = plan.solver == SolverMethod::PbdJacobi || (plan.solver == SolverMethod::Xpbd && plan.iterations > 1);
+  if (scratch) plan.buffers.push_back({"scratch", particles * sizeof(glm::vec4)});
   if (plan.colliderCount > 0) plan.buffers.push_back({"colliders", uint64_t(plan.colliderCount) * sizeof(glm::vec4)});
-  if (plan.colliderCount > 0)
-    plan.pipelines.push_back({"simulate", {"simulate_colliders.comp"},
-                              {{"local_size", gpu::kSimulateLocalSize}, {"collider_count", plan.colliderCount}}});
-  else
-    plan.pipelines.push_back({"simulate", {"simulate.comp"}, {{"local_size", gpu::kSimulateLocalSize}}});
-  plan.passes.push_back({"simulation", {"simulate"}, scene.solver.substeps, 0});
+  if (plan.diagnostics) plan.buffers.push_back({"stats", uint64_t(plan.strandCount) * sizeof(gpu::StrandStats)});
+  std::vector<std::pair<std::string, uint32_t>> constants = {{"local_size", gpu::kSimulateLocalSize},
+                                                             {"solver", uint32_t(gpuSolver(plan.solver))}};
+  if (pbd) constants.push_back({"iterations", plan.iterations});
+  if (pbd) constants.push_back({"bending", plan.bending ? 1u : 0u});
+  constants.push_back({"stats", plan.diagnostics ? 1u : 0u});
+  if (plan.colliderCount > 0) constants.push_back({"collider_count", plan.colliderCount});
+  plan.pipelines.push_back({"simulate", {plan.colliderCount > 0 ? "simulate_colliders.comp" : "simulate.comp"}, constants});
+  plan.passes.push_back({"simulation", {"simulate"}, plan.substeps, 0});
 }
 
 void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
@@ -83,13 +100,23 @@ const PipelinePlan* FramePlan::pipeline(const std::string& name) const {
   return nullptr;
 }
 
-FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& headMesh, uint32_t samples) {
+const char* solverName(SolverMethod method) {
+  const char* names[] = {"dftl", "ftl", "pbd_gauss_seidel", "pbd_jacobi", "xpbd"};
+  return names[int(method)];
+}
+
+FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& headMesh, uint32_t samples,
+                   bool diagnostics) {
   FramePlan plan;
   plan.strandCount = strands.strandCount();
   plan.particleCount = strands.particleCount();
   plan.segmentCount = uint32_t(segmentIndices(strands).size() / 2);
   plan.simulate = sceneMoves(scene, strands);
-  plan.substeps = plan.simulate ? scene.solver.substeps : 0;
+  plan.substeps = plan.simulate ? effectiveSubsteps(scene.solver) : 0;
+  plan.solver = scene.solver.method;
+  plan.iterations = isPbdFamily(plan.solver) ? scene.solver.iterations : 0;
+  plan.bending = isPbdFamily(plan.solver) && scene.solver.bending;
+  plan.diagnostics = plan.simulate && diagnostics;
   plan.colliderCount = plan.simulate ? uint32_t(scene.colliders.size()) : 0;
   plan.drawStrands = plan.segmentCount > 0;
   plan.head = scene.head.shape;
@@ -112,6 +139,7 @@ nlohmann::json planToJson(const FramePlan& plan) {
   json["strands"] = plan.strandCount;
   json["particles"] = plan.particleCount;
   json["segments"] = plan.segmentCount;
+  if (plan.simulate) json["solver"] = {{"method", solverName(plan.solver)}, {"substeps", plan.substeps}};
   json["passes"] = nlohmann::json::array();
   for (const PassPlan& pass : plan.passes) {
     nlohmann::json entry = {{"name", pass.name}, {"pipelines", pass.pipelines}};

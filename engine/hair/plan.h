@@ -38,7 +38,11 @@ struct PassPlan {
 
 struct FramePlan {
   bool simulate = false;
-  uint32_t substeps = 0;
+  SolverMethod solver = SolverMethod::Dftl;
+  uint32_t substeps = 0;   // effective: what the guards made of solver.substeps
+  uint32_t iterations = 0; // PBD and XPBD
+  bool bending = false;    // PBD and XPBD
+  bool diagnostics = false; // per-strand stats written and read back
   uint32_t colliderCount = 0;
   bool drawStrands = false;
   HeadShape head = HeadShape::None;
@@ -54,8 +58,11 @@ struct FramePlan {
   const PipelinePlan* pipeline(const std::string& name) const; // nullptr when absent
 };
 
-// `samples` is the MSAA count the render targets will use.
-FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& headMesh, uint32_t samples);
+// `samples` is the MSAA count the render targets will use; `diagnostics` asks for run-time stats.
+FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& headMesh, uint32_t samples,
+                   bool diagnostics = false);
+
+const char* solverName(SolverMethod method);
 nlohmann::json planToJson(const FramePlan& plan);
 
 } // namespace hair

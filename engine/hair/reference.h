@@ -1,5 +1,7 @@
-// The CPU reference of the GPU step: the same DFTL algorithm as shaders/simulate.comp.glsl, line for
-// line, in double precision, so a test can compare the two after any number of steps.
+// The CPU reference of the GPU step: the same algorithms as shaders/simulate*.glsl, line for line,
+// in double precision (with the GPU's float inputs), so a test can compare the two after any
+// number of steps: DFTL/FTL, PBD Gauss-Seidel, PBD Jacobi and XPBD, the sphere collisions and the
+// guards (teleport and non-finite resets).
 #pragma once
 #include "scene.h"
 #include "strands.h"
@@ -11,9 +13,10 @@
 namespace hair {
 
 struct ReferenceState {
-  std::vector<glm::dvec3> positions;
-  std::vector<glm::dvec3> velocities; // DFTL's stored velocity (not the realized one)
+  std::vector<glm::dvec3> positions;  // simulation space
+  std::vector<glm::dvec3> velocities; // the solver's stored velocity (DFTL's is not the realized one)
   std::vector<glm::dvec3> tangents;
+  uint32_t resets = 0;                // strands put back to rest by a guard, over all steps
 };
 
 ReferenceState referenceInitialState(const StrandSet& set);

@@ -4,6 +4,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
 
+#include <algorithm>
 #include <cmath>
 
 namespace hair {
@@ -45,33 +46,59 @@ glm::dmat4 transformMatrix(const Transform& transform) {
 
 glm::dmat4 headTransform(const Scene& scene, double timeSeconds) {
   const HeadMotion& motion = scene.motion;
+  glm::dmat4 offset = glm::translate(glm::dmat4(1.0), motion.offset);
   switch (motion.kind) {
-  case AnimationKind::None: return glm::dmat4(1.0);
-  case AnimationKind::Keyframes: return keyframeTransform(motion, timeSeconds);
+  case AnimationKind::None: return offset;
+  case AnimationKind::Keyframes: return offset * keyframeTransform(motion, timeSeconds);
   case AnimationKind::Swing: break;
   }
   double phase = 2.0 * M_PI * motion.frequencyHz * timeSeconds;
   double yaw = glm::radians(motion.yawAmplitudeDegrees) * std::sin(phase);
   double sway = motion.swayAmplitudeMeters * std::sin(phase);
-  glm::dmat4 translation = glm::translate(glm::dmat4(1.0), glm::dvec3(sway, 0.0, 0.0));
+  glm::dmat4 translation = glm::translate(offset, glm::dvec3(sway, 0.0, 0.0));
   return glm::rotate(translation, yaw, glm::dvec3(0.0, 1.0, 0.0));
+}
+
+glm::dvec3 simulationOrigin(const Scene& scene) { return scene.motion.offset; }
+
+glm::dmat4 simulationTransform(const Scene& scene, double timeSeconds) {
+  return glm::translate(glm::dmat4(1.0), -simulationOrigin(scene)) * headTransform(scene, timeSeconds);
+}
+
+uint32_t effectiveSubsteps(const Solver& solver) {
+  double gravity = glm::length(solver.gravity);
+  double longest = solver.maxSubstepSeconds * (gravity > 9.81 ? std::sqrt(9.81 / gravity) : 1.0);
+  double needed = std::ceil(solver.frameSeconds / longest - 1e-9);
+  return std::max(solver.substeps, uint32_t(std::min(needed, 1000.0)));
 }
 
 std::vector<StepInput> frameSteps(const Scene& scene, uint64_t frameIndex, bool moveHead) {
   const Solver& solver = scene.solver;
-  uint32_t substeps = solver.substeps;
+  uint32_t substeps = effectiveSubsteps(solver);
   double dt = solver.frameSeconds / substeps;
   std::vector<StepInput> steps(substeps);
   for (uint32_t i = 0; i < substeps; ++i) {
     double time = double(frameIndex) * solver.frameSeconds + (moveHead ? double(i + 1) * dt : 0.0);
     StepInput& step = steps[i];
-    step.headTransform = headTransform(scene, time);
+    step.method = solver.method;
+    step.headTransform = simulationTransform(scene, time);
     step.gravity = solver.gravity;
     step.dtSeconds = dt;
-    step.damping = solver.damping;
+    step.damping = solver.method == SolverMethod::Dftl ? solver.damping : 0.0;
+    step.velocityDecay = std::exp(-solver.dampingPerSecond * dt);
+    step.stretchCompliance = solver.stretchCompliance;
+    step.bendCompliance = solver.bendCompliance;
+    step.relaxation = solver.relaxation;
+    step.teleportMeters = solver.teleportMeters;
+    step.iterations = solver.iterations;
+    step.bending = solver.bending;
     step.writeTangents = i + 1 == substeps;
   }
   return steps;
+}
+
+bool isPbdFamily(SolverMethod method) {
+  return method == SolverMethod::PbdGaussSeidel || method == SolverMethod::PbdJacobi || method == SolverMethod::Xpbd;
 }
 
 } // namespace hair

@@ -52,13 +52,28 @@ struct SphereCollider {
   double radiusMeters = 0.102;
 };
 
+enum class SolverMethod { Dftl, Ftl, PbdGaussSeidel, PbdJacobi, Xpbd };
+
 struct Solver {
   bool simulate = true;             // false: a static scene, no simulation pass at all
+  SolverMethod method = SolverMethod::Dftl;
   double frameSeconds = 1.0 / 60.0; // fixed time step of one frame
-  uint32_t substeps = 4;
-  double damping = 0.9;             // DFTL s_damping in [0, 1]; 0 is plain FTL
+  uint32_t substeps = 4;            // at least; more when a substep would exceed maxSubstepSeconds
+  double maxSubstepSeconds = 1.0 / 120.0; // guard: large frame steps (and strong gravity) get more substeps
+  double damping = 0.9;             // DFTL s_damping in [0, 1] (FTL: always 0)
+  uint32_t iterations = 1;          // PBD and XPBD: constraint passes per substep
+  double relaxation = 1.0;          // PBD Jacobi over-relaxation of the averaged corrections
+  double stretchCompliance = 0.0;   // XPBD (and PBD) distance-constraint compliance, m/N
+  bool bending = false;             // PBD and XPBD: a distance constraint to the particle two ahead
+  double bendCompliance = 1e-6;     // its compliance, m/N
+  double dampingPerSecond = 0.0;    // explicit, dt-aware velocity damping: v *= exp(-c dt)
+  double teleportMeters = 0.25;     // guard: a root that jumps further in one substep resets its strand
   glm::dvec3 gravity = {0.0, -9.81, 0.0};
 };
+
+// Substeps a frame takes: at least `substeps`, and enough that each is at most maxSubstepSeconds,
+// shortened by sqrt(9.81 / |g|) under stronger gravity.
+uint32_t effectiveSubsteps(const Solver& solver);
 
 enum class AnimationKind { None, Swing, Keyframes };
 
@@ -72,6 +87,7 @@ struct Keyframe {
 // in translation, spherical in rotation, repeating after the last key when `loop` is set.
 struct HeadMotion {
   AnimationKind kind = AnimationKind::Swing;
+  glm::dvec3 offset = {0.0, 0.0, 0.0}; // world position of the head's rest pose (e.g. 10 km out)
   double yawAmplitudeDegrees = 30.0;
   double swayAmplitudeMeters = 0.04;
   double frequencyHz = 0.6;
@@ -134,17 +150,34 @@ Scene defaultScene();
 // Head space to world at `timeSeconds`.
 glm::dmat4 headTransform(const Scene& scene, double timeSeconds);
 
+// The simulation happens relative to the head's rest position (motion.offset), so that a head
+// kilometres from the world origin keeps float precision: simulation space = world - origin.
+glm::dvec3 simulationOrigin(const Scene& scene);
+// Head space to simulation space at `timeSeconds`.
+glm::dmat4 simulationTransform(const Scene& scene, double timeSeconds);
+
 // Everything one substep needs; the GPU receives it in float, the CPU reference in double.
 struct StepInput {
-  glm::dmat4 headTransform; // at the end of the substep
+  SolverMethod method;
+  glm::dmat4 headTransform; // head space to simulation space at the end of the substep
   glm::dvec3 gravity;
   double dtSeconds;
-  double damping;
+  double damping;           // DFTL's s (0 for FTL)
+  double velocityDecay;     // exp(-dampingPerSecond * dt)
+  double stretchCompliance;
+  double bendCompliance;
+  double relaxation;
+  double teleportMeters;
+  uint32_t iterations;
+  bool bending;
   bool writeTangents;
 };
 
 // The substeps of one frame, from time frameIndex * frameSeconds. With `moveHead` false the head
 // holds that pose through the frame (the view's animation toggle).
 std::vector<StepInput> frameSteps(const Scene& scene, uint64_t frameIndex, bool moveHead = true);
+
+// PBD Gauss-Seidel, PBD Jacobi and XPBD: the solvers that project constraints iteratively.
+bool isPbdFamily(SolverMethod method);
 
 } // namespace hair

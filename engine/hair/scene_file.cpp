@@ -195,9 +195,19 @@ void readHead(Reader& r, Head& head) {
 
 void readSolver(Reader& r, Solver& solver) {
   r.boolean("simulate", solver.simulate);
+  int method = r.choice("method", {"dftl", "ftl", "pbd_gauss_seidel", "pbd_jacobi", "xpbd"});
+  if (method >= 0) solver.method = SolverMethod(method);
   r.number("dt", solver.frameSeconds, 0.0, 1.0, true);
   r.count("substeps", solver.substeps, 1, 1000);
+  r.number("max_substep", solver.maxSubstepSeconds, 0.0, 1.0, true);
   r.number("damping", solver.damping, 0.0, 1.0);
+  r.count("iterations", solver.iterations, 1, 1000);
+  r.number("relaxation", solver.relaxation, 0.0, 2.0, true);
+  r.number("stretch_compliance", solver.stretchCompliance, 0.0, 1e3);
+  r.boolean("bending", solver.bending);
+  r.number("bend_compliance", solver.bendCompliance, 0.0, 1e3);
+  r.number("damping_per_second", solver.dampingPerSecond, 0.0, 1e3);
+  r.number("teleport_distance", solver.teleportMeters, 0.0, 1e6, true);
   r.vec3("gravity", solver.gravity);
 }
 
@@ -207,6 +217,7 @@ void readAnimation(Reader& r, HeadMotion& motion) {
   r.number("yaw_amplitude_degrees", motion.yawAmplitudeDegrees, 0.0, 180.0);
   r.number("sway_amplitude", motion.swayAmplitudeMeters, 0.0, 100.0);
   r.number("frequency", motion.frequencyHz, 0.0, 100.0);
+  r.vec3("offset", motion.offset, -1e7, 1e7);
   r.boolean("loop", motion.loop);
   if (r.has("keyframes")) motion.keyframes.clear();
   r.array("keyframes", 4096, [&](Reader& k, size_t i) {
@@ -317,6 +328,15 @@ json materialJson(const MaterialSettings& m) {
           {"tip_width", m.tipWidthMeters}};
 }
 
+json solverJson(const Solver& s) {
+  const char* methods[] = {"dftl", "ftl", "pbd_gauss_seidel", "pbd_jacobi", "xpbd"};
+  return {{"simulate", s.simulate}, {"method", methods[int(s.method)]}, {"dt", s.frameSeconds},
+          {"substeps", s.substeps}, {"max_substep", s.maxSubstepSeconds}, {"damping", s.damping},
+          {"iterations", s.iterations}, {"relaxation", s.relaxation}, {"stretch_compliance", s.stretchCompliance},
+          {"bending", s.bending}, {"bend_compliance", s.bendCompliance}, {"damping_per_second", s.dampingPerSecond},
+          {"teleport_distance", s.teleportMeters}, {"gravity", vec(s.gravity)}};
+}
+
 json animationJson(const HeadMotion& a) {
   const char* kinds[] = {"none", "swing", "keyframes"};
   json keys = json::array();
@@ -343,18 +363,12 @@ json sceneToJson(const Scene& scene) {
   json colliders = json::array();
   for (const SphereCollider& c : scene.colliders)
     colliders.push_back({{"centre", vec(c.centre)}, {"radius", c.radiusMeters}});
-  const Solver& solver = scene.solver;
   const Light& light = scene.light;
   const Camera& camera = scene.camera;
   return {{"strands", strandsJson(scene.strands)},
           {"head", head},
           {"colliders", colliders},
-          {"solver",
-           {{"simulate", solver.simulate},
-            {"dt", solver.frameSeconds},
-            {"substeps", solver.substeps},
-            {"damping", solver.damping},
-            {"gravity", vec(solver.gravity)}}},
+          {"solver", solverJson(scene.solver)},
           {"animation", animationJson(scene.motion)},
           {"light",
            {{"direction", vec(light.direction)},

@@ -18,9 +18,7 @@ std::vector<glm::vec4> initialTangents(const StrandSet& set) {
   return tangents;
 }
 
-} // namespace
 
-namespace {
 
 vk::Buffer planBuffer(const vk::Context& context, const FramePlan& plan, const char* name) {
   if (!plan.hasBuffer(name)) return vk::Buffer{};
@@ -29,19 +27,25 @@ vk::Buffer planBuffer(const vk::Context& context, const FramePlan& plan, const c
 
 void createPipeline(const vk::Context& context, const FramePlan& plan, Simulation& simulation) {
   VkShaderStageFlags compute = VK_SHADER_STAGE_COMPUTE_BIT;
-  std::vector<vk::DescriptorBinding> bindings = {
-      {gpu::kBindingPositions, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute},
-      {gpu::kBindingVelocities, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute},
-      {gpu::kBindingTangents, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute},
-      {gpu::kBindingStrands, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute},
-      {gpu::kBindingRestLengths, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute}};
+  std::vector<vk::DescriptorBinding> bindings;
+  for (uint32_t binding : {gpu::kBindingPositions, gpu::kBindingVelocities, gpu::kBindingTangents, gpu::kBindingStrands,
+                           gpu::kBindingRestLengths, gpu::kBindingRestPose, gpu::kBindingPrevious, gpu::kBindingScratch,
+                           gpu::kBindingStats})
+    bindings.push_back({binding, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute});
   if (plan.colliderCount > 0) bindings.push_back({gpu::kBindingColliders, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute});
   simulation.setLayout = vk::createPushDescriptorLayout(context, bindings);
   simulation.layout = vk::createPipelineLayout(context, simulation.setLayout, compute, sizeof(gpu::StepParams));
+  const PipelinePlan& planned = *plan.pipeline("simulate");
   vk::SpecConstants constants;
   constants.set(gpu::kSpecLocalSize, gpu::kSimulateLocalSize);
-  if (plan.colliderCount > 0) constants.set(gpu::kSpecColliderCount, plan.colliderCount);
-  VkShaderModule shader = vk::loadShader(context, plan.pipeline("simulate")->shaders.front());
+  for (const auto& [name, value] : planned.constants) {
+    if (name == "solver") constants.set(gpu::kSpecSolver, value);
+    if (name == "iterations") constants.set(gpu::kSpecIterations, value);
+    if (name == "bending") constants.set(gpu::kSpecBending, value);
+    if (name == "stats") constants.set(gpu::kSpecStats, value);
+    if (name == "collider_count") constants.set(gpu::kSpecColliderCount, value);
+  }
+  VkShaderModule shader = vk::loadShader(context, planned.shaders.front());
   simulation.pipeline = vk::createComputePipeline(context, simulation.layout, shader, constants);
   vkDestroyShaderModule(context.device, shader, nullptr);
 }
@@ -58,10 +62,15 @@ Simulation createSimulation(const vk::Context& context, const FramePlan& plan, c
   simulation.velocities = planBuffer(context, plan, "velocities");
   simulation.strands = planBuffer(context, plan, "strands");
   simulation.restLengths = planBuffer(context, plan, "rest_lengths");
+  simulation.restPose = planBuffer(context, plan, "rest_pose");
+  simulation.previous = planBuffer(context, plan, "previous");
+  simulation.scratch = planBuffer(context, plan, "scratch");
   simulation.colliders = planBuffer(context, plan, "colliders");
+  simulation.stats = planBuffer(context, plan, "stats");
   if (simulation.strands.buffer) {
     vk::uploadBuffer(context, simulation.strands, set.strands.data(), set.strands.size() * sizeof(gpu::Strand));
     vk::uploadBuffer(context, simulation.restLengths, set.restLengths.data(), set.restLengths.size() * sizeof(float));
+    vk::uploadBuffer(context, simulation.restPose, set.restPose.data(), set.restPose.size() * sizeof(glm::vec4));
   }
   if (simulation.colliders.buffer) {
     std::vector<glm::vec4> spheres;
@@ -79,7 +88,8 @@ void destroySimulation(const vk::Context& context, Simulation& simulation) {
   vkDestroyPipelineLayout(context.device, simulation.layout, nullptr);
   vkDestroyDescriptorSetLayout(context.device, simulation.setLayout, nullptr);
   for (vk::Buffer* buffer : {&simulation.positions, &simulation.velocities, &simulation.tangents, &simulation.strands,
-                             &simulation.restLengths, &simulation.colliders})
+                             &simulation.restLengths, &simulation.restPose, &simulation.previous, &simulation.scratch,
+                             &simulation.colliders, &simulation.stats})
     if (buffer->buffer) vk::destroyBuffer(context, *buffer);
   simulation = Simulation{};
 }
@@ -97,9 +107,14 @@ gpu::StepParams stepParams(const StepInput& step, uint32_t strandCount) {
   gpu::StepParams params = {};
   params.headTransform = glm::mat4(step.headTransform);
   params.gravityDt = glm::vec4(glm::vec3(step.gravity), float(step.dtSeconds));
+  params.guards = glm::vec4(float(step.teleportMeters), 0.0f, 0.0f, 0.0f);
   params.damping = float(step.damping);
   params.strandCount = strandCount;
-  params.writeTangents = step.writeTangents ? 1 : 0;
+  params.flags = step.writeTangents ? gpu::kStepWriteTangents | gpu::kStepWriteStats : 0;
+  params.velocityDecay = float(step.velocityDecay);
+  params.stretchCompliance = float(step.stretchCompliance);
+  params.bendCompliance = float(step.bendCompliance);
+  params.relaxation = float(step.relaxation);
   return params;
 }
 
@@ -112,19 +127,20 @@ void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Sim
                     VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                     VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, simulation.pipeline);
-  VkDescriptorBufferInfo buffers[] = {
-      {simulation.positions.buffer, 0, VK_WHOLE_SIZE}, {simulation.velocities.buffer, 0, VK_WHOLE_SIZE},
-      {simulation.tangents.buffer, 0, VK_WHOLE_SIZE},  {simulation.strands.buffer, 0, VK_WHOLE_SIZE},
-                                      {simulation.restLengths.buffer, 0, VK_WHOLE_SIZE}};
-  VkDescriptorBufferInfo colliders = {simulation.colliders.buffer, 0, VK_WHOLE_SIZE};
-  VkWriteDescriptorSet writes[] = {
-      vk::storageBufferWrite(gpu::kBindingPositions, &buffers[0]),
-      vk::storageBufferWrite(gpu::kBindingVelocities, &buffers[1]),
-      vk::storageBufferWrite(gpu::kBindingTangents, &buffers[2]),
-      vk::storageBufferWrite(gpu::kBindingStrands, &buffers[3]),
-                                   vk::storageBufferWrite(gpu::kBindingRestLengths, &buffers[4]),
-                                   vk::storageBufferWrite(gpu::kBindingColliders, &colliders)};
-  uint32_t writeCount = simulation.colliders.buffer ? 6 : 5;
+  // Buffers the plan left out are bound to a stand-in: the specialized shader never touches them.
+  auto info = [&](const vk::Buffer& buffer) {
+    return VkDescriptorBufferInfo{buffer.buffer ? buffer.buffer : simulation.positions.buffer, 0, VK_WHOLE_SIZE};
+  };
+  VkDescriptorBufferInfo buffers[] = {info(simulation.positions), info(simulation.velocities), info(simulation.tangents),
+                                      info(simulation.strands),   info(simulation.restLengths), info(simulation.restPose),
+                                      info(simulation.previous),  info(simulation.scratch),     info(simulation.stats),
+                                      info(simulation.colliders)};
+  uint32_t bindings[] = {gpu::kBindingPositions,   gpu::kBindingVelocities, gpu::kBindingTangents, gpu::kBindingStrands,
+                         gpu::kBindingRestLengths, gpu::kBindingRestPose,   gpu::kBindingPrevious, gpu::kBindingScratch,
+                         gpu::kBindingStats,       gpu::kBindingColliders};
+  uint32_t writeCount = simulation.colliders.buffer ? 10 : 9;
+  VkWriteDescriptorSet writes[10];
+  for (uint32_t i = 0; i < writeCount; ++i) writes[i] = vk::storageBufferWrite(bindings[i], &buffers[i]);
   context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, simulation.layout, 0, writeCount, writes);
   for (size_t i = 0; i < steps.size(); ++i) {
     if (i > 0) // each substep reads what the previous one wrote

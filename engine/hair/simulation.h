@@ -18,7 +18,11 @@ struct Simulation {
   vk::Buffer tangents;
   vk::Buffer strands;
   vk::Buffer restLengths;
+  vk::Buffer restPose;
+  vk::Buffer previous; // PBD and XPBD
+  vk::Buffer scratch;  // PBD Jacobi, XPBD with iterations > 1
   vk::Buffer colliders;
+  vk::Buffer stats;    // diagnostics
   VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
   VkPipelineLayout layout = VK_NULL_HANDLE;
   VkPipeline pipeline = VK_NULL_HANDLE;

@@ -23,6 +23,7 @@ void addStrand(StrandSet& set, const std::vector<glm::dvec3>& points, const glm:
     glm::dvec3 world = glm::dvec3(headToWorld * glm::dvec4(points[i], 1.0));
     set.positions.push_back(glm::vec4(glm::vec3(world), i == 0 ? 0.0f : 1.0f));
     set.restLengths.push_back(i == 0 ? 0.0f : float(along[i] - along[i - 1]));
+    set.restPose.push_back(glm::vec4(glm::vec3(points[i]), 0.0f));
     set.attributes.push_back({strandIndex, total > 0 ? float(along[i] / total) : 0.0f});
   }
   set.strands.push_back(strand);

@@ -11,6 +11,7 @@ namespace hair {
 struct StrandSet {
   std::vector<glm::vec4> positions;   // world, w = inverse mass (0 = pinned root)
   std::vector<float> restLengths;     // per particle: the segment ending here (0 at roots)
+  std::vector<glm::vec4> restPose;    // per particle: the rest position in head space (w unused)
   std::vector<gpu::Strand> strands;
   std::vector<gpu::ParticleAttributes> attributes;
   uint32_t particleCount() const { return uint32_t(positions.size()); }
@@ -21,7 +22,7 @@ struct StrandSet {
 StrandSet growSphereCap(const StrandSettings& settings, double headRadiusMeters, const glm::dmat4& headToWorld);
 
 // Appends one strand given by its particle positions in head space (root first).
-void addStrand(StrandSet& set, const std::vector<glm::dvec3>& headSpacePoints, const glm::dmat4& headToWorld);
+void addStrand(StrandSet& set, const std::vector<glm::dvec3>& headSpacePoints, const glm::dmat4& headToSimulation);
 
 // LINE_LIST indices: one pair of particle indices per segment.
 std::vector<uint32_t> segmentIndices(const StrandSet& set);

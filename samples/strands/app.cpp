@@ -170,7 +170,7 @@ void submitFrame(App& app, PerFrame& frame, const FrameRequest& request) {
   vk::writeTimestamp(frame.render, frame.timestamps, 2, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT);
   if (request.render) {
     const hair::Camera& camera = request.camera ? *request.camera : app.scene.camera;
-    glm::dmat4 head = hair::headTransform(app.scene, double(app.headFrames) * app.scene.solver.frameSeconds);
+    glm::dmat4 head = hair::simulationTransform(app.scene, double(app.headFrames) * app.scene.solver.frameSeconds);
     hair::recordRender(frame.render, app.context, app.renderer, app.simulation, app.scene,
                        sceneView(app, camera), head);
   }
@@ -210,7 +210,10 @@ vk::Rgba8Image renderOffscreen(App& app, uint32_t frames) {
 }
 
 hair::View sceneView(const App& app, const hair::Camera& camera) {
-  return {camera.eye, hair::viewProjection(camera, app.scene.width, app.scene.height)};
+  hair::Camera relative = camera; // the GPU works in simulation space: world minus the head's origin
+  relative.eye -= hair::simulationOrigin(app.scene);
+  relative.target -= hair::simulationOrigin(app.scene);
+  return {relative.eye, hair::viewProjection(relative, app.scene.width, app.scene.height)};
 }
 
 } // namespace app
