@@ -76,7 +76,7 @@ struct ParticleAttributes {
 struct StepParams {
   mat4 headTransform;   // head space to simulation space at the end of this step
   vec4 gravityDt;       // xyz gravity m/s^2, w: step dt in seconds
-  vec4 guards;          // x: teleport distance (m): a root that jumps further resets its strand
+  vec4 guards;          // x: teleport distance (m), y: 1 = reset non-finite strands, z: 1 = swept spheres
   float damping;        // DFTL s_damping in [0, 1]
   uint strandCount;
   uint flags;           // kStepWriteTangents | kStepWriteStats

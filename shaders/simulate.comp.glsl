@@ -74,7 +74,7 @@ vec3 sweptSphere(vec3 from, vec3 to, vec3 centre, float radius) {
   float b = dot(offset, motion);
   float c = dot(offset, offset) - radius * radius;
   vec3 end = to - centre;
-  if (dot(end, end) < radius * radius) return to; // ends inside: the projection handles it
+  if (step.guards.z == 0.0 || dot(end, end) < radius * radius) return to; // off, or ends inside: projection
   // Short moves cannot tunnel (the projection catches them); this also keeps sliding particles free.
   if (a < 0.0625 * radius * radius || c <= 0.0 || b >= 0.0) return to; // short, starting inside, moving away
   float discriminant = b * b - a * c;
@@ -120,7 +120,7 @@ void main() {
   if (teleported) resetToRestPose(first, count);
   else if (kPbd) motion = pbdStep(strandIndex, first, count, root, rootOld);
   else motion = dftlStep(strandIndex, first, count, root, rootOld);
-  bool nonFinite = !strandIsFinite(first, count);
+  bool nonFinite = step.guards.y != 0.0 && !strandIsFinite(first, count);
   if (nonFinite) {
     resetToRestPose(first, count);
     motion = vec2(0.0);

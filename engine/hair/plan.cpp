@@ -25,7 +25,7 @@ bool sceneMoves(const Scene& scene, const StrandSet& strands) {
   return scene.solver.simulate && anyFree && forced;
 }
 
-void planSimulation(const Scene& scene, FramePlan& plan) {
+void planSimulation(FramePlan& plan) {
   uint64_t particles = plan.particleCount;
   plan.buffers.push_back({"velocities", particles * sizeof(glm::vec4)});
   plan.buffers.push_back({"strands", uint64_t(plan.strandCount) * sizeof(gpu::Strand)});
@@ -126,7 +126,7 @@ FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& hea
   uint64_t particles = plan.particleCount;
   plan.buffers.push_back({"positions", particles * sizeof(glm::vec4)});
   plan.buffers.push_back({"tangents", particles * sizeof(glm::vec4)});
-  if (plan.simulate) planSimulation(scene, plan);
+  if (plan.simulate) planSimulation(plan);
   planRendering(scene, plan, samples);
   for (BufferPlan& buffer : plan.buffers)
     if (buffer.name == "mesh_positions" || buffer.name == "mesh_normals")

@@ -45,14 +45,14 @@ dvec3 collideSphere(dvec3 a, dvec3 q, double len, dvec3 centre, double radius) {
   return centre + safeNormalize(fromCentre, dvec3(0, 1, 0)) * radius;
 }
 
-dvec3 sweptSphere(dvec3 from, dvec3 to, dvec3 centre, double radius) {
+dvec3 sweptSphere(dvec3 from, dvec3 to, dvec3 centre, double radius, bool enabled) {
   dvec3 motion = to - from;
   double a = glm::dot(motion, motion);
   dvec3 offset = from - centre;
   double b = glm::dot(offset, motion);
   double c = glm::dot(offset, offset) - radius * radius;
   dvec3 end = to - centre;
-  if (glm::dot(end, end) < radius * radius) return to;
+  if (!enabled || glm::dot(end, end) < radius * radius) return to;
   if (a < 0.0625 * radius * radius || c <= 0.0 || b >= 0.0) return to;
   double discriminant = b * b - a * c;
   if (discriminant <= 0.0) return to;
@@ -85,7 +85,7 @@ void dftlStep(ReferenceState& state, const StrandSet& set, const gpu::Strand& st
     double len = set.restLengths[k];
     dvec3 q = leader + len * safeNormalize(predicted - leader, direction);
     for (const Sphere& sphere : step.spheres) {
-      dvec3 swept = sweptSphere(x, q, sphere.centre, sphere.radius);
+      dvec3 swept = sweptSphere(x, q, sphere.centre, sphere.radius, in.guards);
       if (swept != q) q = leader + len * safeNormalize(swept - leader, direction);
       q = collideSphere(leader, q, len, sphere.centre, sphere.radius);
     }
@@ -177,7 +177,7 @@ void pbdStep(ReferenceState& state, const StrandSet& set, const gpu::Strand& str
     dvec3 x = state.positions[k];
     previous[i] = x;
     dvec3 predicted = w[i] > 0.0 ? x + dt * state.velocities[k] * in.velocityDecay + dt * dt * in.gravity : x;
-    for (const Sphere& sphere : step.spheres) predicted = sweptSphere(x, predicted, sphere.centre, sphere.radius);
+    for (const Sphere& sphere : step.spheres) predicted = sweptSphere(x, predicted, sphere.centre, sphere.radius, in.guards);
     p[i] = predicted;
   }
   PbdStrand solve{p, w, rest, bendRest, lambdas};
@@ -252,7 +252,7 @@ void referenceStep(ReferenceState& state, const StrandSet& set, const StepInput&
     if (glm::distance(root, rootOld) > double(float(in.teleportMeters))) resetToRestPose(state, set, strand, in);
     else if (isPbdFamily(in.method)) pbdStep(state, set, strand, step, root, rootOld);
     else dftlStep(state, set, strand, step, root, rootOld);
-    if (!strandIsFinite(state, strand)) resetToRestPose(state, set, strand, in);
+    if (in.guards && !strandIsFinite(state, strand)) resetToRestPose(state, set, strand, in);
     if (in.writeTangents)
       writeTangents(state, strand.firstParticle, strand.particleCount,
                     safeNormalize(rotation * dvec3(strand.directionLocal), dvec3(0, -1, 0)));

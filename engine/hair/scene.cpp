@@ -66,6 +66,7 @@ glm::dmat4 simulationTransform(const Scene& scene, double timeSeconds) {
 }
 
 uint32_t effectiveSubsteps(const Solver& solver) {
+  if (!solver.guards) return solver.substeps;
   double gravity = glm::length(solver.gravity);
   double longest = solver.maxSubstepSeconds * (gravity > 9.81 ? std::sqrt(9.81 / gravity) : 1.0);
   double needed = std::ceil(solver.frameSeconds / longest - 1e-9);
@@ -89,7 +90,8 @@ std::vector<StepInput> frameSteps(const Scene& scene, uint64_t frameIndex, bool 
     step.stretchCompliance = solver.stretchCompliance;
     step.bendCompliance = solver.bendCompliance;
     step.relaxation = solver.relaxation;
-    step.teleportMeters = solver.teleportMeters;
+    step.teleportMeters = solver.guards ? solver.teleportMeters : 1e30;
+    step.guards = solver.guards;
     step.iterations = solver.iterations;
     step.bending = solver.bending;
     step.writeTangents = i + 1 == substeps;

@@ -68,6 +68,7 @@ struct Solver {
   double bendCompliance = 1e-6;     // its compliance, m/N
   double dampingPerSecond = 0.0;    // explicit, dt-aware velocity damping: v *= exp(-c dt)
   double teleportMeters = 0.25;     // guard: a root that jumps further in one substep resets its strand
+  bool guards = true;               // false turns every guard off (to show what each one prevents)
   glm::dvec3 gravity = {0.0, -9.81, 0.0};
 };
 
@@ -170,6 +171,7 @@ struct StepInput {
   double teleportMeters;
   uint32_t iterations;
   bool bending;
+  bool guards;              // teleport and non-finite resets, swept spheres
   bool writeTangents;
 };
 

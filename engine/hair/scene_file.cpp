@@ -208,6 +208,7 @@ void readSolver(Reader& r, Solver& solver) {
   r.number("bend_compliance", solver.bendCompliance, 0.0, 1e3);
   r.number("damping_per_second", solver.dampingPerSecond, 0.0, 1e3);
   r.number("teleport_distance", solver.teleportMeters, 0.0, 1e6, true);
+  r.boolean("guards", solver.guards);
   r.vec3("gravity", solver.gravity);
 }
 
@@ -334,7 +335,7 @@ json solverJson(const Solver& s) {
           {"substeps", s.substeps}, {"max_substep", s.maxSubstepSeconds}, {"damping", s.damping},
           {"iterations", s.iterations}, {"relaxation", s.relaxation}, {"stretch_compliance", s.stretchCompliance},
           {"bending", s.bending}, {"bend_compliance", s.bendCompliance}, {"damping_per_second", s.dampingPerSecond},
-          {"teleport_distance", s.teleportMeters}, {"gravity", vec(s.gravity)}};
+          {"teleport_distance", s.teleportMeters}, {"guards", s.guards}, {"gravity", vec(s.gravity)}};
 }
 
 json animationJson(const HeadMotion& a) {

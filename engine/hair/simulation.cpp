@@ -107,7 +107,7 @@ gpu::StepParams stepParams(const StepInput& step, uint32_t strandCount) {
   gpu::StepParams params = {};
   params.headTransform = glm::mat4(step.headTransform);
   params.gravityDt = glm::vec4(glm::vec3(step.gravity), float(step.dtSeconds));
-  params.guards = glm::vec4(float(step.teleportMeters), 0.0f, 0.0f, 0.0f);
+  params.guards = glm::vec4(float(step.teleportMeters), step.guards ? 1.0f : 0.0f, step.guards ? 1.0f : 0.0f, 0.0f);
   params.damping = float(step.damping);
   params.strandCount = strandCount;
   params.flags = step.writeTangents ? gpu::kStepWriteTangents | gpu::kStepWriteStats : 0;

@@ -37,7 +37,8 @@ constexpr PlotColour minorGrid = {238, 238, 238};
 constexpr PlotColour legendBorder = {175, 175, 175};
 constexpr PlotColour toleranceInk = {0, 0, 0};
 
-// Eight colours that stay apart on white and for common colour-vision deficiencies.
+// Eight colours that stay apart on white: the familiar tab10 order, with its grey swapped for cyan
+// so that no curve looks like the black tolerance line.
 constexpr std::array<PlotColour, 8> palette = {{{31, 119, 180},
                                                 {255, 127, 14},
                                                 {44, 160, 44},
