@@ -4,7 +4,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "vk/image_file.h"
+
 #include <fstream>
+#include <map>
 #include <regex>
 
 namespace {
@@ -20,10 +23,10 @@ void expectUsageError(const std::string& arguments, const std::string& message) 
 
 TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
   expectUsageError("", "usage: strands <command>");
-  expectUsageError("frobnicate", "strands: unknown command 'frobnicate' (commands: view, render, bench, plan)");
+  expectUsageError("frobnicate", "strands: unknown command 'frobnicate' (commands: view, render, bench, plan, study)");
   expectUsageError("render --bogus", "strands render: unknown option '--bogus'");
   expectUsageError("render --json x.json", "strands render: unknown option '--json'");
-  expectUsageError("render --out", "strands render: --out needs a value (FILE)");
+  expectUsageError("render --out", "strands render: --out needs a value (PATH)");
   expectUsageError("render --frames -3", "strands render: --frames: must be a positive integer (got '-3')");
   expectUsageError("render --frames 3x", "strands render: --frames: must be a positive integer (got '3x')");
   expectUsageError("bench --width 8", "strands bench: --width: must be an integer from 16 to 16384 (got '8')");
@@ -83,6 +86,52 @@ TEST(Cli, ViewPresentsFramesInARealWindowWithoutValidationMessages) {
   EXPECT_EQ(result.status, 0) << result.output;
   EXPECT_NE(result.output.find("presented 12 frames"), std::string::npos) << result.output;
   EXPECT_NE(result.output.find("validation: no messages"), std::string::npos) << result.output;
+}
+
+} // namespace
+
+namespace {
+
+using namespace test;
+
+// `strands study --quick` (the CI grid): every output is there and the numbers behave: the
+// pendulum's error shrinks with substeps for every solver family, nothing is NaN, and the plots
+// are real PNGs of the plot size.
+TEST(Study, QuickGridWritesConsistentReports) {
+  std::string dir = std::string(STRANDS_TEST_OUTPUT_DIR) + "/study";
+  CommandResult result = runStrands("study --quick --validate --out '" + dir + "'");
+  ASSERT_EQ(result.status, 0) << result.output;
+  EXPECT_NE(result.output.find("[105/105]"), std::string::npos) << "a progress line per run";
+  std::ifstream file(dir + "/study.json");
+  nlohmann::json study = nlohmann::json::parse(file);
+  EXPECT_FALSE(study["device"].get<std::string>().empty());
+  ASSERT_EQ(study["runs"].size(), 105u);
+  std::map<std::string, std::map<uint32_t, double>> pendulum; // family -> substeps -> E_pos
+  for (const auto& run : study["runs"]) {
+    EXPECT_EQ(run["nan_count"], 0) << run.dump();
+    EXPECT_GT(run["gpu_ms_median"].get<double>(), 0.0) << run.dump();
+    if (run["scene"] == "pendulum" && run["family"].get<std::string>().find("iterations") == std::string::npos)
+      pendulum[run["family"]][run["substeps"]] = run["position_error"].get<double>();
+  }
+  for (const auto& [family, errors] : pendulum) {
+    EXPECT_LT(errors.at(16), 0.5 * errors.at(4)) << family;
+    EXPECT_LT(errors.at(4), 0.5 * errors.at(1)) << family;
+  }
+  std::ifstream csv(dir + "/study.csv");
+  size_t lines = 0;
+  for (std::string line; std::getline(csv, line);) ++lines;
+  EXPECT_EQ(lines, 106u); // a header and a row per run
+  for (const char* plot : {"pendulum_gpu_ms.png", "chain_drop_projections.png", "driven_root_gpu_ms.png"}) {
+    vk::Rgba8Image image;
+    std::string error;
+    ASSERT_TRUE(vk::readPng(dir + "/" + plot, image, error)) << error;
+    EXPECT_EQ(image.width, 960u);
+    EXPECT_EQ(image.height, 640u);
+  }
+  std::ifstream markdown(dir + "/study.md");
+  std::string text((std::istreambuf_iterator<char>(markdown)), std::istreambuf_iterator<char>());
+  EXPECT_NE(text.find("## hanging_rest"), std::string::npos);
+  EXPECT_NE(text.find("Cheapest under the tolerance"), std::string::npos);
 }
 
 } // namespace

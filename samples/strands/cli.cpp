@@ -69,20 +69,22 @@ const std::vector<Flag>& flags() {
   static const std::vector<Flag> table = {
       {"--scene", "view render bench plan", "FILE", "scene JSON (default: the built-in scene, samples/strands/scenes/default.json)",
        [](Options&, const std::string&) { return std::string(); }}, // read first, in parseOptions
-      {"--device", "view render bench", "N", "use Vulkan device N (as listed by the loader)",
+      {"--device", "view render bench study", "N", "use Vulkan device N (as listed by the loader)",
        [](Options& o, const std::string& v) {
          uint32_t index = 0;
          std::string error = parseCount(v, 0, 255, index);
          o.context.deviceIndex = int(index);
          return error;
        }},
-      {"--validate", "view render bench", nullptr,
+      {"--validate", "view render bench study", nullptr,
        "enable validation (synchronization too); any message makes the run fail (status 1)",
        [](Options& o, const std::string&) { o.context.validate = true; return std::string(); }},
       {"--frames", "view render bench", "N", "frames to simulate (render: 90; bench: 120 after warm-up; view: until closed)",
        [](Options& o, const std::string& v) { return parseCount(v, 1, 10000000, o.frames); }},
-      {"--out", "render", "FILE", "PNG to write (default out/strands.png)",
+      {"--out", "render study", "PATH", "render: the PNG to write (out/strands.png); study: the folder (out/study)",
        [](Options& o, const std::string& v) { o.out = v; return std::string(); }},
+      {"--quick", "study", nullptr, "a small grid (3 knob values, 5 scenes, 30 frames) for CI",
+       [](Options& o, const std::string&) { o.quick = true; return std::string(); }},
       {"--json", "bench", "FILE", "also write the results as JSON",
        [](Options& o, const std::string& v) { o.json = v; return std::string(); }},
       {"--warmup", "bench", "N", "frames run before timing (default 10)",
@@ -125,6 +127,7 @@ const char* summary(const std::string& command) {
                                 "s: step, r: reset, a: head animation on/off, esc: quit)";
   if (command == "render") return "simulate offscreen and write the last frame to a PNG";
   if (command == "plan") return "print the frame plan (passes, pipelines and constants, buffers and bytes) as JSON";
+  if (command == "study") return "error against run time: solvers x substeps/iterations on reference scenes, with plots";
   return "time the simulation and rendering passes on the GPU (median and p95 per pass)";
 }
 
@@ -144,7 +147,8 @@ std::string mainUsage() {
          "  view     " + std::string(summary("view")) + "\n"
          "  render   " + summary("render") + "\n"
          "  bench    " + summary("bench") + "\n"
-         "  plan     " + summary("plan") + "\n\n"
+         "  plan     " + summary("plan") + "\n"
+         "  study    " + summary("study") + "\n\n"
          "strands <command> --help lists the command's options.\n";
 }
 
@@ -160,11 +164,12 @@ Parse parseOptions(int argc, char** argv, Options& options, std::string& message
     message = mainUsage();
     return Parse::Help;
   }
-  if (command != "view" && command != "render" && command != "bench" && command != "plan") {
-    message = "strands: unknown command '" + command + "' (commands: view, render, bench, plan)";
+  if (command != "view" && command != "render" && command != "bench" && command != "plan" && command != "study") {
+    message = "strands: unknown command '" + command + "' (commands: view, render, bench, plan, study)";
     return Parse::Error;
   }
   options.command = command;
+  if (command == "study") options.out = "out/study";
   std::string prefix = "strands " + command + ": ";
   // The scene file comes first, wherever --scene stands, so the other flags override it.
   for (int i = 2; i + 1 < argc; ++i)

@@ -9,13 +9,14 @@
 namespace app {
 
 struct Options {
-  std::string command; // view, render, bench or plan
+  std::string command; // view, render, bench, plan or study
   std::string scenePath; // empty: the built-in default scene
   vk::ContextOptions context;
   hair::Scene scene = hair::defaultScene();
   uint32_t frames = 0;  // 0: the command's default (render 90, bench 120, view until closed)
   uint32_t warmup = 10; // bench
-  std::string out = "out/strands.png"; // render
+  std::string out = "out/strands.png"; // render; study: the folder (default out/study)
+  bool quick = false;   // study
   std::string json;     // bench
 };
 

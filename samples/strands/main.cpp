@@ -1,6 +1,7 @@
 // strands: GPU hair. `strands view | render | bench | plan [options]`; `strands --help` lists them.
 #include "cli.h"
 #include "commands.h"
+#include "study.h"
 
 #include <cstdio>
 
@@ -15,5 +16,6 @@ int main(int argc, char** argv) {
   if (options.command == "render") return app::runRender(options);
   if (options.command == "bench") return app::runBench(options);
   if (options.command == "plan") return app::runPlan(options);
+  if (options.command == "study") return app::runStudy(options);
   return app::runView(options);
 }
