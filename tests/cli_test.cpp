@@ -50,7 +50,7 @@ TEST(Cli, HelpListsTheOptionsAndSucceeds) {
   CommandResult result = runStrands("render --help");
   EXPECT_EQ(result.status, 0);
   EXPECT_NE(result.output.find("usage: strands render [options]"), std::string::npos) << result.output;
-  EXPECT_NE(result.output.find("--out FILE"), std::string::npos) << result.output;
+  EXPECT_NE(result.output.find("--out PATH"), std::string::npos) << result.output;
 }
 
 TEST(Cli, AFailedWriteLeavesNoFile) {
