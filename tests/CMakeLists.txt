@@ -2,7 +2,7 @@
 # CI) with validation and synchronization validation on; any validation message fails them.
 add_executable(strands_tests
   support.cpp reference_test.cpp gpu_test.cpp render_test.cpp cli_test.cpp loader_test.cpp scene_test.cpp
-  reference_solvers_test.cpp plot_test.cpp)
+  reference_solvers_test.cpp plot_test.cpp stability_test.cpp)
 target_link_libraries(strands_tests PRIVATE strands_app GTest::gtest_main)
 target_compile_definitions(strands_tests PRIVATE
   STRANDS_EXECUTABLE="$<TARGET_FILE:strands>"

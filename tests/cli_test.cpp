@@ -64,7 +64,8 @@ TEST(Cli, AFailedWriteLeavesNoFile) {
 TEST(Cli, BenchWritesMedianAndP95PerPass) {
   std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/bench.json";
   std::remove(path.c_str());
-  CommandResult result = runStrands("bench --validate --frames 6 --warmup 2 --strands 300 --width 160 --height 90 --json '" + path + "'");
+  CommandResult result = runStrands("bench --validate --diagnostics --frames 6 --warmup 2 --strands 300 --width 160 "
+                                    "--height 90 --json '" + path + "'");
   ASSERT_EQ(result.status, 0) << result.output;
   std::ifstream file(path);
   nlohmann::json json = nlohmann::json::parse(file);
@@ -78,10 +79,20 @@ TEST(Cli, BenchWritesMedianAndP95PerPass) {
     EXPECT_GE(p95, median) << pass;
     EXPECT_EQ(json["passes"][pass]["frames"], 6) << pass;
   }
+  // The GPU's diagnostics of the default scene (DFTL, lengths exact, collider resolved, at rest at first).
+  const nlohmann::json& diagnostics = json["diagnostics"];
+  EXPECT_LT(diagnostics["max_stretch"].get<double>(), 1e-5);
+  EXPECT_LT(diagnostics["max_penetration_m"].get<double>(), 1e-4);
+  EXPECT_EQ(diagnostics["nan_resets"], 0);
+  EXPECT_EQ(diagnostics["teleport_resets"], 0);
+  EXPECT_GT(diagnostics["max_speed_m_s"].get<double>(), 0.1); // the strands are falling
+  EXPECT_LT(diagnostics["max_speed_m_s"].get<double>(), 20.0);
+  EXPECT_GT(diagnostics["energy_ratio"].get<double>(), 0.0);
+  EXPECT_LT(diagnostics["energy_ratio"].get<double>(), 1.05); // DFTL does not create energy
 }
 
 TEST(Cli, ViewPresentsFramesInARealWindowWithoutValidationMessages) {
-  CommandResult result = runStrandsUnderXvfb("view --validate --frames 12 --strands 400 --width 320 --height 240");
+  CommandResult result = runStrandsUnderXvfb("view --validate --diagnostics --frames 12 --strands 400 --width 320 --height 240");
   if (result.status == -1) GTEST_SKIP() << "xvfb-run is not installed (third_party/install-deps.sh installs it)";
   EXPECT_EQ(result.status, 0) << result.output;
   EXPECT_NE(result.output.find("presented 12 frames"), std::string::npos) << result.output;

@@ -328,7 +328,7 @@ TunnelResult shootIntoSpheres(const vk::Context& context, hair::SolverMethod met
   for (uint32_t s = 0; s < strands; ++s) {
     glm::dvec3 root(0.0, 0.0, 0.5 * s); // far enough apart that each tip meets only its sphere
     hair::addStrand(set, {root, root + glm::dvec3(length, 0.0, 0.0)}, glm::dmat4(1.0));
-    double angle = glm::radians(60.0) + step * (s + 0.5) / strands; // below the x axis, clockwise from +x
+    double angle = step * (2.5 + (s + 0.5) / strands); // below the x axis, clockwise from +x: 75 to 105 degrees
     sphereAngles.push_back(angle);
     scene.colliders.push_back({root + length * glm::dvec3(std::cos(angle), -std::sin(angle), 0.0), radius});
   }
@@ -858,3 +858,41 @@ TEST_F(FrameRate, SamePoseWhenTheSubstepLimitChoosesTheSubsteps) {
 }
 
 } // namespace
+
+namespace probe {
+using namespace test;
+class StabilityProbe : public GpuTest {};
+
+void where(const std::vector<glm::dvec3>& positions, const hair::StrandSet& set, double& worst, uint32_t& segment) {
+  for (const gpu::Strand& strand : set.strands)
+    for (uint32_t i = 1; i < strand.particleCount; ++i) {
+      uint32_t k = strand.firstParticle + i;
+      double s = std::abs(glm::length(positions[k] - positions[k - 1]) / set.restLengths[k] - 1.0);
+      if (s > worst) { worst = s; segment = i; }
+    }
+}
+
+TEST_F(StabilityProbe, StretchSources) {
+  for (hair::SolverMethod method : {hair::SolverMethod::Dftl, hair::SolverMethod::PbdGaussSeidel})
+    for (uint32_t particles : {16u, 128u})
+      for (int collider = 0; collider < 3; ++collider) {
+        hair::Scene scene = hair::defaultScene();
+        scene.solver.method = method;
+        scene.strands.particlesPerStrand = particles;
+        if (collider == 0) scene.colliders.clear();
+        if (collider == 2) scene.colliders[0].radiusMeters = 0.1;
+        hair::StrandSettings settings = scene.strands; settings.count = 16;
+        hair::StrandSet set = hair::growSphereCap(settings, scene.head.radiusMeters, hair::simulationTransform(scene, 0.0));
+        hair::Simulation sim = hair::createSimulation(context, hair::makePlan(scene, set, hair::Mesh{}, 1), set, scene.colliders);
+        double worst = 0; uint32_t segment = 0; int worstFrame = -1;
+        for (uint64_t f = 0; f < 60; ++f) {
+          stepOnGpu(context, sim, hair::frameSteps(scene, f));
+          double before = worst;
+          where(toDouble(downloadVec4(context, sim.positions)), set, worst, segment);
+          if (worst > before) worstFrame = int(f);
+        }
+        hair::destroySimulation(context, sim);
+        std::printf("%s N=%u collider=%d: stretch %.3g at segment %u frame %d\n", hair::solverName(method), particles, collider, worst, segment, worstFrame);
+      }
+}
+}

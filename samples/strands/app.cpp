@@ -23,7 +23,39 @@ void createFrames(App& app) {
     fenceInfo.flags = VK_FENCE_CREATE_SIGNALED_BIT;
     VK_CHECK(vkCreateFence(app.context.device, &fenceInfo, nullptr, &frame.fence));
     frame.timestamps = vk::createTimestampPool(app.context, 4);
+    if (app.simulation.stats.buffer)
+      frame.statsReadback = vk::createHostBuffer(app.context, app.simulation.stats.size, VK_BUFFER_USAGE_TRANSFER_DST_BIT);
   }
+}
+
+FrameDiagnostics summarize(const App& app, const PerFrame& frame) {
+  FrameDiagnostics result;
+  result.valid = true;
+  const gpu::StrandStats* stats = static_cast<const gpu::StrandStats*>(frame.statsReadback.mapped);
+  result.energy = app.energyFloor;
+  for (uint32_t i = 0; i < app.assets.strands.strandCount(); ++i) {
+    result.maxStretch = std::max(result.maxStretch, double(stats[i].maxStretch));
+    result.maxPenetration = std::max(result.maxPenetration, double(stats[i].maxPenetration));
+    result.penetrating += stats[i].penetrating;
+    result.energy += double(stats[i].kinetic) + double(stats[i].potential);
+    result.maxSpeed = std::max(result.maxSpeed, double(stats[i].maxSpeed));
+    result.nonFiniteResets += stats[i].nonFinite;
+    result.teleportResets += stats[i].teleported;
+  }
+  return result;
+}
+
+double energyFloor(const hair::Scene& scene, const hair::StrandSet& set) {
+  double floor = 0.0, gravity = glm::length(scene.solver.gravity);
+  for (const gpu::Strand& strand : set.strands) {
+    double along = 0.0;
+    for (uint32_t i = 1; i < strand.particleCount; ++i) {
+      along += set.restLengths[strand.firstParticle + i];
+      float w = set.positions[strand.firstParticle + i].w;
+      if (w > 0.0f) floor += gravity * along / w;
+    }
+  }
+  return floor;
 }
 
 void collectTimes(App& app, PerFrame& frame) {
@@ -32,6 +64,7 @@ void collectTimes(App& app, PerFrame& frame) {
   FrameTimes times;
   times.simulationMs = frame.simulated ? ms[1] - ms[0] : -1.0;
   times.renderingMs = frame.rendered ? ms[3] - ms[2] : -1.0;
+  if (frame.simulated && frame.statsReadback.buffer) times.diagnostics = summarize(app, frame);
   app.times.push_back(times);
   frame.pending = false;
 }
@@ -122,7 +155,9 @@ Created createApp(App& app, const AppOptions& options, std::string& error) {
   app.surface = surface;
   if (!vk::createDevice(app.context, options.context, surface, error))
     return options.context.deviceIndex >= 0 ? Created::BadInput : Created::Failed;
-  app.plan = hair::makePlan(app.scene, app.assets.strands, app.assets.headMesh, app.context.maxColorDepthSamples);
+  app.plan = hair::makePlan(app.scene, app.assets.strands, app.assets.headMesh, app.context.maxColorDepthSamples,
+                            options.diagnostics);
+  app.energyFloor = energyFloor(app.scene, app.assets.strands);
   if (!fitsDevice(app.context, app.plan, error)) return Created::BadInput;
   app.simulation = hair::createSimulation(app.context, app.plan, app.assets.strands, app.scene.colliders);
   app.renderer = hair::createRenderer(app.context, app.plan, app.assets.strands, app.assets.headMesh, app.scene);
@@ -136,6 +171,7 @@ void destroyApp(App& app) {
     for (PerFrame& frame : app.frames) {
       vkDestroyFence(app.context.device, frame.fence, nullptr);
       if (frame.timestamps.pool) vk::destroyTimestampPool(app.context, frame.timestamps);
+      if (frame.statsReadback.buffer) vk::destroyBuffer(app.context, frame.statsReadback);
     }
     hair::destroyRenderer(app.context, app.renderer); // both accept what a failed start left empty
     hair::destroySimulation(app.context, app.simulation);
@@ -159,6 +195,14 @@ void submitFrame(App& app, PerFrame& frame, const FrameRequest& request) {
   if (request.simulate && app.plan.simulate) {
     hair::recordSimulation(frame.simulate, app.context, app.simulation,
                            hair::frameSteps(app.scene, app.headFrames, request.moveHead));
+    if (frame.statsReadback.buffer) { // read after this frame's fence: no stall
+      vk::bufferBarrier(frame.simulate, app.simulation.stats.buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                        VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT);
+      VkBufferCopy region = {0, 0, app.simulation.stats.size};
+      vkCmdCopyBuffer(frame.simulate, app.simulation.stats.buffer, frame.statsReadback.buffer, 1, &region);
+      vk::memoryBarrier(frame.simulate, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                        VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_HOST_READ_BIT);
+    }
     ++app.simulatedFrames;
     if (request.moveHead) ++app.headFrames;
   }

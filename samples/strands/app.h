@@ -26,14 +26,29 @@ struct PerFrame {
   VkCommandBuffer render = VK_NULL_HANDLE;
   VkFence fence = VK_NULL_HANDLE;
   vk::TimestampPool timestamps; // 0-1 simulation, 2-3 rendering
+  vk::Buffer statsReadback;     // host copy of the per-strand stats (diagnostics on)
   bool pending = false;          // submitted, timings not read yet
   bool simulated = false;
   bool rendered = false;
 };
 
+// Run-time diagnostics of one frame's last substep, computed on the GPU (StrandStats) and read a
+// frame later. Energy uses the realized velocity, and its potential is measured from the lowest
+// point each particle can reach, so E >= 0 and E(t)/E(0) < 1 means energy lost.
+struct FrameDiagnostics {
+  bool valid = false;
+  double maxStretch = 0.0;     // max |l/l0 - 1|
+  double maxPenetration = 0.0; // metres
+  uint64_t penetrating = 0;    // particles inside a collider
+  double energy = 0.0;         // J, unit masses
+  double maxSpeed = 0.0;       // m/s, realized
+  uint64_t nonFiniteResets = 0, teleportResets = 0;
+};
+
 struct FrameTimes {
   double simulationMs = 0.0; // negative when the frame did not simulate
   double renderingMs = 0.0;  // negative when the frame did not render
+  FrameDiagnostics diagnostics;
 };
 
 struct App {
@@ -49,11 +64,13 @@ struct App {
   uint64_t simulatedFrames = 0;
   uint64_t headFrames = 0;     // frames the head animation has advanced
   std::vector<FrameTimes> times; // one per finished frame, in order
+  double energyFloor = 0.0;       // sum of m |g| s over free particles (s: arc length from the root)
 };
 
 struct AppOptions {
   vk::ContextOptions context;
   hair::Scene scene;
+  bool diagnostics = false; // per-strand stats on the GPU, read back a frame later
   // Creates the window surface once the instance exists (view only).
   std::function<VkSurfaceKHR(VkInstance)> createSurface;
 };

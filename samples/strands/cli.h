@@ -17,6 +17,7 @@ struct Options {
   uint32_t warmup = 10; // bench
   std::string out = "out/strands.png"; // render; study: the folder (default out/study)
   bool quick = false;   // study
+  bool diagnostics = false; // view and bench: stretch, penetration and energy from the GPU
   std::string json;     // bench
 };
 

@@ -8,6 +8,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cmath>
 #include <cstdio>
 
 namespace app {
@@ -51,6 +52,33 @@ void printSceneLine(const App& app) {
               app.assets.strands.strandCount(), app.assets.strands.particleCount(), scene.solver.substeps,
               1e3 * scene.solver.frameSeconds / scene.solver.substeps, scene.width, scene.height,
               unsigned(app.renderer.target.samples));
+}
+
+// Over every frame's diagnostics: the worst stretch, penetration and speed, the resets, and the
+// realized energy of the last frame over that of the first.
+nlohmann::json diagnosticsJson(const std::vector<FrameTimes>& times) {
+  FrameDiagnostics worst;
+  double first = NAN, last = NAN;
+  for (const FrameTimes& time : times) {
+    const FrameDiagnostics& d = time.diagnostics;
+    if (!d.valid) continue;
+    worst.maxStretch = std::max(worst.maxStretch, d.maxStretch);
+    worst.maxPenetration = std::max(worst.maxPenetration, d.maxPenetration);
+    worst.penetrating = std::max(worst.penetrating, d.penetrating);
+    worst.maxSpeed = std::max(worst.maxSpeed, d.maxSpeed);
+    worst.nonFiniteResets += d.nonFiniteResets;
+    worst.teleportResets += d.teleportResets;
+    if (std::isnan(first)) first = d.energy;
+    last = d.energy;
+  }
+  std::printf("diagnostics: max stretch %.3g, max penetration %.3g mm (%llu particles), E/E0 %.4f, max speed %.3g m/s, "
+              "resets %llu NaN + %llu teleport\n",
+              worst.maxStretch, 1e3 * worst.maxPenetration, (unsigned long long)worst.penetrating, last / first,
+              worst.maxSpeed, (unsigned long long)worst.nonFiniteResets, (unsigned long long)worst.teleportResets);
+  return {{"max_stretch", worst.maxStretch}, {"max_penetration_m", worst.maxPenetration},
+          {"max_penetrating_particles", worst.penetrating}, {"energy_ratio", last / first},
+          {"max_speed_m_s", worst.maxSpeed}, {"nan_resets", worst.nonFiniteResets},
+          {"teleport_resets", worst.teleportResets}};
 }
 
 } // namespace
@@ -103,6 +131,7 @@ int runBench(const Options& options) {
   AppOptions appOptions;
   appOptions.context = options.context;
   appOptions.scene = options.scene;
+  appOptions.diagnostics = options.diagnostics;
   if (int status = startApp(app, appOptions, "bench"); status >= 0) return status;
   printSceneLine(app);
   uint32_t frames = options.frames ? options.frames : 120;
@@ -130,6 +159,7 @@ int runBench(const Options& options) {
                               {"frames", values.size()}};
     std::printf("%-12s %10.3f %10.3f\n", name, median(values), quantile(values, 0.95));
   }
+  if (options.diagnostics) result["diagnostics"] = diagnosticsJson(app.times);
   destroyApp(app);
   if (int status = validationStatus(options, "bench"); status != kExitOk) return status;
   if (!options.json.empty()) {

@@ -94,10 +94,18 @@ void updateTitle(GLFWwindow* window, const App& app, const ViewState& state) {
     if (app.times[i].simulationMs >= 0) simulation.push_back(app.times[i].simulationMs);
     if (app.times[i].renderingMs >= 0) rendering.push_back(app.times[i].renderingMs);
   }
-  char title[256];
-  std::snprintf(title, sizeof(title), "strands - simulation %.2f ms, rendering %.2f ms (GPU) - %u strands%s%s",
+  char diagnostics[160] = "";
+  for (size_t i = app.times.size(); i-- > 0;) // the newest frame with stats
+    if (const FrameDiagnostics& d = app.times[i].diagnostics; d.valid) {
+      std::snprintf(diagnostics, sizeof(diagnostics), " - stretch %.1e, penetration %.2f mm, E %.3g J", d.maxStretch,
+                    1e3 * d.maxPenetration, d.energy);
+      break;
+    }
+  char title[384];
+  std::snprintf(title, sizeof(title), "strands - simulation %.2f ms, rendering %.2f ms (GPU) - %u strands%s%s%s",
                 simulation.empty() ? 0.0 : median(simulation), rendering.empty() ? 0.0 : median(rendering),
-                app.assets.strands.strandCount(), state.paused ? " - paused" : "", state.animate ? "" : " - head still");
+                app.assets.strands.strandCount(), diagnostics, state.paused ? " - paused" : "",
+                state.animate ? "" : " - head still");
   glfwSetWindowTitle(window, title);
 }
 
@@ -187,6 +195,7 @@ int runView(const Options& options) {
   const char** extensions = glfwGetRequiredInstanceExtensions(&extensionCount);
   appOptions.context.instanceExtensions.assign(extensions, extensions + extensionCount);
   appOptions.scene = options.scene;
+  appOptions.diagnostics = options.diagnostics;
   appOptions.createSurface = [window](VkInstance instance) {
     VkSurfaceKHR surface = VK_NULL_HANDLE;
     return glfwCreateWindowSurface(instance, window, nullptr, &surface) == VK_SUCCESS ? surface : VK_NULL_HANDLE;
