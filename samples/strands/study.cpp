@@ -169,7 +169,8 @@ void measureFrame(StudyResult& result, const StudyCase& c, const std::vector<glm
   double energy = hair::realizedEnergy(previous.positions, now.positions, now.inverseMasses, g, dt) + floor;
   if (std::isnan(initialEnergy))
     initialEnergy = hair::realizedEnergy(previous.positions, previous.positions, now.inverseMasses, g, dt) + floor;
-  result.energyRatio = energy / initialEnergy;
+  // A strand that starts at its lowest point has E(0) = 0: no ratio then (null in the outputs).
+  result.energyRatio = initialEnergy > 1e-3 * floor ? energy / initialEnergy : NAN;
   result.maxSpeed = std::max(result.maxSpeed, hair::maxRealizedSpeed(previous.positions, now.positions, dt));
   hair::Penetration penetration = hair::measurePenetration(now.positions, c.scene.colliders, now.inverseMasses);
   result.penetration = std::max(result.penetration, penetration.maxDepthMeters);
