@@ -12,7 +12,7 @@ vec2 dftlStep(uint strandIndex, uint first, uint count, vec3 root, vec3 rootOld)
   for (uint i = 1; i < count; ++i) {
     uint k = first + i;
     vec3 x = positions[k].xyz;
-    vec3 predicted = x + dt * velocities[k].xyz * step.velocityDecay + dt * dt * gravity;
+    vec3 predicted = x + dt * velocities[k].xyz + dt * dt * gravity;
     float len = restLengths[k];
     vec3 q = leader + len * safeNormalize(predicted - leader, direction);
 #ifdef COLLIDERS
@@ -24,7 +24,8 @@ vec2 dftlStep(uint strandIndex, uint first, uint count, vec3 root, vec3 rootOld)
     }
 #endif
     vec3 correction = q - predicted; // d_i
-    if (i >= 2) velocities[k - 1].xyz = (leader - leaderOld) / dt - step.damping * correction / dt;
+    // Explicit damping acts on the realized velocity (leader - leaderOld) / dt, not DFTL's stored one.
+    if (i >= 2) velocities[k - 1].xyz = step.velocityDecay * (leader - leaderOld) / dt - step.damping * correction / dt;
     positions[k].xyz = q;
     vec3 realized = (q - x) / dt;
     motion = vec2(motion.x + 0.5 * dot(realized, realized), max(motion.y, length(realized)));
@@ -32,6 +33,6 @@ vec2 dftlStep(uint strandIndex, uint first, uint count, vec3 root, vec3 rootOld)
     leaderOld = x;
     leader = q;
   }
-  if (count >= 2) velocities[first + count - 1].xyz = (leader - leaderOld) / dt; // d_{n+1} = 0
+  if (count >= 2) velocities[first + count - 1].xyz = step.velocityDecay * (leader - leaderOld) / dt; // d_{n+1} = 0
   return motion;
 }

@@ -81,7 +81,7 @@ vec2 pbdStep(uint strandIndex, uint first, uint count, vec3 root, vec3 rootOld) 
     vec4 p = positions[k];
     vec3 x = p.xyz;
     previous[k] = vec4(x, 0.0);
-    vec3 predicted = p.w > 0.0 ? x + dt * velocities[k].xyz * step.velocityDecay + dt * dt * gravity : x;
+    vec3 predicted = p.w > 0.0 ? x + dt * velocities[k].xyz + dt * dt * gravity : x;
 #ifdef COLLIDERS
     for (uint c = 0; c < kColliderCount; ++c)
       predicted = sweptSphere(x, predicted, (step.headTransform * vec4(colliders[c].xyz, 1.0)).xyz, colliders[c].w);
@@ -100,7 +100,7 @@ vec2 pbdStep(uint strandIndex, uint first, uint count, vec3 root, vec3 rootOld) 
   for (uint i = 1; i < count; ++i) {
     uint k = first + i;
     vec3 realized = (positions[k].xyz - previous[k].xyz) / dt;
-    velocities[k].xyz = realized;
+    velocities[k].xyz = step.velocityDecay * realized;
     motion = vec2(motion.x + 0.5 * dot(realized, realized), max(motion.y, length(realized)));
   }
   return motion;

@@ -42,6 +42,7 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
     scene.solver.iterations = solver.iterations;
     scene.solver.bending = solver.bending;
     scene.solver.relaxation = solver.method == hair::SolverMethod::PbdJacobi ? 1.5 : 1.0;
+    scene.solver.dampingPerSecond = 1.5; // the explicit damping is mirrored too
     hair::StrandSet set = smallDefaultSet(scene, 128);
     hair::Simulation simulation = simulationFor(context, scene, set);
     double worstPosition = 0.0, worstTangent = 0.0;

@@ -3,8 +3,8 @@
 // validation on (the fixture fails a test on any validation message). Each case runs its guard and,
 // where the table names a failure, the same case with `solver.guards = false` to show what the
 // guard prevents. Small strand counts keep the whole file fast. Every tolerance has the figure
-// measured on lavapipe (llvmpipe, LLVM 15, Mesa 22.3.6) next to it; the margin is for other
-// CPUs' and GPUs' float rounding.
+// measured on lavapipe (llvmpipe, LLVM 15.0.6, 256 bits; Mesa 22.3.6; 2 cores) next to it; the margin
+// is for other CPUs' and GPUs' float rounding. No other device was available to check them on.
 #include "support.h"
 
 #include "app.h"
@@ -206,7 +206,7 @@ TEST_F(Stability, ManyShortSegmentsStayFinite) {
                   name(method), run.maxStretch, free.maxStretch, run.maxSpeed);
       EXPECT_EQ(run.nonFinite + free.nonFinite, 0u) << particles << " " << name(method);
       if (!hair::isPbdFamily(method)) {
-        EXPECT_LT(free.maxStretch, 1e-4) << particles << " " << name(method); // measured 8.4e-6 .. 2.4e-5
+        EXPECT_LT(free.maxStretch, 1e-4) << particles << " " << name(method); // measured 8.4e-6 (128), 1.7e-5 (256)
         EXPECT_LT(run.maxStretch, 2.0) << particles << " " << name(method);   // measured 0.23 .. 1.34 (next test)
       } else {
         // measured 128: PBD GS and XPBD 29.9, Jacobi 46.4; 256: 61.5 and 90.1
@@ -220,7 +220,7 @@ TEST_F(Stability, ManyShortSegmentsStayFinite) {
 // strand) cannot reach the collider's surface from the root: collideSphere falls back to its
 // radial push and segment 1 stretches. Measured (60 frames, 16 strands): 128 particles DFTL 0.46,
 // FTL 0.23; 256 particles DFTL 1.34, FTL 1.14; with the collider at the head's radius, or none,
-// DFTL is 8.4e-6 at 128. The worst segment is segment 1, from frame 7.
+// DFTL is 8.4e-6 at 128. The worst segment is segment 1 (frame 7 at 128 particles).
 TEST_F(Stability, ManyShortSegmentsKeepDftlLengthsWithTheHeadCollider) {
   SKIP_KNOWN_FAILURE("DFTL segment 1 stretches 0.46 (128 particles) and 1.34 (256) when a segment is shorter than "
                      "the collider's 2 mm margin over the scalp (collideSphere's radial fallback)");
@@ -342,7 +342,7 @@ TEST_F(Stability, FastHeadShakeStaysBounded) {
     EXPECT_EQ(dftl.nonFinite + xpbd4.nonFinite + xpbd16.nonFinite + pbd.nonFinite, 0u);
     EXPECT_LT(dftl.maxStretch, 1e-5) << omega;                      // measured 9.5e-7 (20), 1.0e-6 (40)
     EXPECT_LT(xpbd16.maxStretch, omega == 20.0 ? 0.2 : 0.4) << omega; // measured 0.12 (20), 0.24 (40)
-    EXPECT_LT(xpbd16.maxStretch, 0.5 * xpbd4.maxStretch) << omega;   // XPBD x4 measured @XPBD4@
+    EXPECT_LT(xpbd16.maxStretch, 0.5 * xpbd4.maxStretch) << omega;   // XPBD x4 measured 0.80 (20), 0.98 (40)
   }
 }
 
@@ -417,7 +417,7 @@ TEST_F(Stability, SweptGuardStopsAStepThatWouldJumpOverASphere) {
                 "unguarded %u (every tip at >= %.1f degrees)\n",
                 name(method), guarded.through(), guarded.deepest, unguarded.through(), lowestUnguarded);
     EXPECT_EQ(guarded.through(), 0u) << name(method);
-    EXPECT_LT(guarded.deepest, 1e-5) << name(method); // measured @DEEP1@
+    EXPECT_LT(guarded.deepest, 1e-5) << name(method); // measured 1.8e-8 (FTL), 4.8e-9 (PBD, XPBD)
     EXPECT_EQ(unguarded.through(), 8u) << name(method);
     EXPECT_GT(lowestUnguarded, 18.0 + 7.2) << name(method); // past the far side of the farthest sphere
   }
@@ -429,12 +429,14 @@ TEST_F(Stability, SweptGuardStopsAStepThatWouldJumpOverASphere) {
 // for DFTL/FTL, pushOutOfSpheres for PBD/XPBD) moves a particle to the nearest surface point: when
 // a step ends inside past the centre, that is the far side, and the particle is through. A tip
 // stopped at the entry keeps its realized velocity into the sphere, so its next step does the same.
-// Measured: @FULL@
+// Measured, FTL, PBD and XPBD alike: with the guard 6 of 8 tips go through (the spheres at 16.8,
+// 20.5, 24.2, 27.9, 31.7 and 42.8 degrees; the tips reach 96 to 155 degrees), only those at 35.4
+// and 39.1 stop them; without it all 8 go through. No tip ends inside a sphere (deepest 1.9e-8 m).
 TEST_F(Stability, FastParticleDoesNotTunnelThroughASphere) {
-  SKIP_KNOWN_FAILURE("with the swept guard, @FULLSHORT@ tips still go through a 3 cm sphere at 30 m/s: a step that "
+  SKIP_KNOWN_FAILURE("with the swept guard, 6 of 8 tips still go through a 3 cm sphere at 30 m/s: a step that "
                      "ends inside past the centre is pushed out of the far side");
   std::vector<double> centres;
-  for (int s = 0; s < 8; ++s) centres.push_back(29.8 * (0.5625 + (s + 0.5) / 8.0 - 0.0625));
+  for (int s = 0; s < 8; ++s) centres.push_back(29.8 * (0.5 + (s + 0.5) / 8.0));
   for (hair::SolverMethod method : {hair::SolverMethod::Ftl, hair::SolverMethod::PbdGaussSeidel, hair::SolverMethod::Xpbd}) {
     Shot guarded = shootIntoSpheres(context, method, true, centres, 8);
     Shot unguarded = shootIntoSpheres(context, method, false, centres, 8);
@@ -595,7 +597,7 @@ TEST_F(Stability, StrandParallelToTheViewLeavesNoArtefacts) {
               "inside it, %llu outside\n",
               left, right, top, bottom, pad, (unsigned long long)inside, (unsigned long long)outside);
   EXPECT_EQ(outside, 0u);
-  EXPECT_GT(inside, 0u); // measured @INSIDE@ pixels
+  EXPECT_GT(inside, 0u); // measured 197 pixels
   vk::writePng(std::string(STRANDS_TEST_OUTPUT_DIR) + "/parallel_to_view.png", image, error);
 }
 
@@ -631,9 +633,9 @@ TEST_F(Stability, FarFromTheOriginMatchesTheRunAtTheOrigin) {
 // CPU reference (resets = 1), and every other strand stays bit-identical to a run without the NaN.
 // Without guards, PBD and XPBD keep the NaN (it spreads to the whole strand); DFTL happens to
 // absorb it: safeNormalize's `lengthSquared > 1e-24` is false for NaN, so the poisoned particle is
-// put along the fallback direction (the strand straightens below it, 0.19 m off where it was) and
-// the NaN velocities it leaves are gone within the frame. Uncounted either way. The other strands
-// are untouched in every run (strands are independent).
+// put along the fallback direction (the strand kinks there), the two NaN velocities the first
+// substep leaves are gone 10 frames later, and nothing counts it. The other strands are untouched
+// in every run (strands are independent).
 TEST_F(Stability, InjectedNanResetsOnlyItsStrand) {
   const uint32_t poisoned = 3, particle = 5;
   for (hair::SolverMethod method : {hair::SolverMethod::Dftl, hair::SolverMethod::PbdGaussSeidel, hair::SolverMethod::Xpbd})
@@ -710,7 +712,7 @@ TEST_F(Stability, InjectedNanResetsOnlyItsStrand) {
       } else {
         EXPECT_EQ(counted, 0u) << name(method);
         EXPECT_EQ(reference.resets, 0u) << name(method);
-        EXPECT_GT(nonFiniteAfterFirst, 0u) << name(method); // measured @NANFIRST@
+        EXPECT_GT(nonFiniteAfterFirst, 0u) << name(method); // measured DFTL 2 (velocities), PBD and XPBD 24
         if (method == hair::SolverMethod::Dftl) {
           EXPECT_EQ(poisonedNonFinite, 0u); // absorbed, see above
         } else {
@@ -758,7 +760,7 @@ TEST_F(Stability, RigidXpbdAtTheLimitIsStable) {
               stretch, worstGain, (last - initial) / scale);
   EXPECT_EQ(nonFinite, 0u);
   EXPECT_LT(stretch, 0.1);    // measured 0.060
-  EXPECT_LT(worstGain, 1e-3); // measured @GAIN@ (energy only falls)
+  EXPECT_LT(worstGain, 1e-3); // measured -0.008 (energy only falls; -0.61 after 2 s)
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -811,8 +813,8 @@ TEST_F(Stability, BadTimeStepsAreRejectedAndSkipped) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// 14. Empty and one-particle strands among 16 normal ones (every solver, one second of half the
-// default scene's frames): the steps run with validation clean, nothing becomes non-finite, and the
+// 14. Empty and one-particle strands among 16 normal ones (every solver, half a second of the
+// default scene): the steps run with validation clean, nothing becomes non-finite, and the
 // normal strands are bit-identical to a run of them alone.
 TEST_F(Stability, EmptyAndOneParticleStrandsAreHarmless) {
   for (hair::SolverMethod method : kAllSolvers) {

@@ -81,7 +81,7 @@ void dftlStep(ReferenceState& state, const StrandSet& set, const gpu::Strand& st
   for (uint32_t i = 1; i < count; ++i) {
     uint32_t k = first + i;
     dvec3 x = state.positions[k];
-    dvec3 predicted = x + dt * state.velocities[k] * in.velocityDecay + dt * dt * in.gravity;
+    dvec3 predicted = x + dt * state.velocities[k] + dt * dt * in.gravity;
     double len = set.restLengths[k];
     dvec3 q = leader + len * safeNormalize(predicted - leader, direction);
     for (const Sphere& sphere : step.spheres) {
@@ -90,13 +90,13 @@ void dftlStep(ReferenceState& state, const StrandSet& set, const gpu::Strand& st
       q = collideSphere(leader, q, len, sphere.centre, sphere.radius);
     }
     dvec3 correction = q - predicted;
-    if (i >= 2) state.velocities[k - 1] = (leader - leaderOld) / dt - in.damping * correction / dt;
+    if (i >= 2) state.velocities[k - 1] = in.velocityDecay * (leader - leaderOld) / dt - in.damping * correction / dt;
     state.positions[k] = q;
     direction = safeNormalize(q - leader, direction);
     leaderOld = x;
     leader = q;
   }
-  if (count >= 2) state.velocities[first + count - 1] = (leader - leaderOld) / dt;
+  if (count >= 2) state.velocities[first + count - 1] = in.velocityDecay * (leader - leaderOld) / dt;
 }
 
 double constraintStep(dvec3 pa, dvec3 pb, double wa, double wb, double rest, double compliance, double& lambda,
@@ -176,7 +176,7 @@ void pbdStep(ReferenceState& state, const StrandSet& set, const gpu::Strand& str
     if (i == 0) continue;
     dvec3 x = state.positions[k];
     previous[i] = x;
-    dvec3 predicted = w[i] > 0.0 ? x + dt * state.velocities[k] * in.velocityDecay + dt * dt * in.gravity : x;
+    dvec3 predicted = w[i] > 0.0 ? x + dt * state.velocities[k] + dt * dt * in.gravity : x;
     for (const Sphere& sphere : step.spheres) predicted = sweptSphere(x, predicted, sphere.centre, sphere.radius, in.guards);
     p[i] = predicted;
   }
@@ -190,7 +190,7 @@ void pbdStep(ReferenceState& state, const StrandSet& set, const gpu::Strand& str
   state.velocities[first] = (root - rootOld) / dt;
   state.positions[first] = root;
   for (uint32_t i = 1; i < count; ++i) {
-    state.velocities[first + i] = (p[i] - previous[i]) / dt;
+    state.velocities[first + i] = in.velocityDecay * (p[i] - previous[i]) / dt;
     state.positions[first + i] = p[i];
   }
 }
