@@ -61,22 +61,26 @@ vec3 collideSphere(vec3 a, vec3 q, float len, vec3 centre, float radius) {
     side = safeNormalize(side, anyPerpendicular(axis));
     return a + axis * along + side * circleRadius;
   }
+  // a is deeper inside than one segment (a root under a collider that is larger than the head, a
+  // strand started inside): step outward from a by the rest length, so the length stays exact and
+  // the strand leaves the sphere over the next particles.
+  if (distance < radius) return a + len * safeNormalize(a - centre, safeNormalize(fromCentre, vec3(0.0, 1.0, 0.0)));
   return centre + safeNormalize(fromCentre, vec3(0.0, 1.0, 0.0)) * radius;
 }
 
-// Swept guard: if the motion from `from` to `to` passes through a sphere and out the other side (a
-// fast particle tunnelling in one step), stop the motion where it enters. Motion that ends inside
-// is left to the projection, so particles resting on a sphere still slide.
+// Swept guard: if a long motion from `from` to `to` enters a sphere (a fast particle would tunnel,
+// or end past the centre where the nearest surface is the far side), stop it where it enters.
+// Short motions are left to the projection, so particles resting on a sphere still slide.
 vec3 sweptSphere(vec3 from, vec3 to, vec3 centre, float radius) {
   vec3 motion = to - from;
   float a = dot(motion, motion);
   vec3 offset = from - centre;
   float b = dot(offset, motion);
   float c = dot(offset, offset) - radius * radius;
-  vec3 end = to - centre;
-  if (step.guards.z == 0.0 || dot(end, end) < radius * radius) return to; // off, or ends inside: projection
+  if (step.guards.z == 0.0) return to;
   // Short moves cannot tunnel (the projection catches them); this also keeps sliding particles free.
-  if (a < 0.0625 * radius * radius || c <= 0.0 || b >= 0.0) return to; // short, starting inside, moving away
+  if (a < 0.0625 * radius * radius || b >= 0.0) return to; // short, or moving away
+  if (c <= 0.0) return from; // on or in the sphere already, moving further in: hold
   float discriminant = b * b - a * c;
   if (discriminant <= 0.0) return to;
   float entry = (-b - sqrt(discriminant)) / a;

@@ -42,6 +42,7 @@ dvec3 collideSphere(dvec3 a, dvec3 q, double len, dvec3 centre, double radius) {
     side = safeNormalize(side, anyPerpendicular(axis));
     return a + axis * along + side * circleRadius;
   }
+  if (distance < radius) return a + len * safeNormalize(a - centre, safeNormalize(fromCentre, dvec3(0, 1, 0)));
   return centre + safeNormalize(fromCentre, dvec3(0, 1, 0)) * radius;
 }
 
@@ -51,9 +52,9 @@ dvec3 sweptSphere(dvec3 from, dvec3 to, dvec3 centre, double radius, bool enable
   dvec3 offset = from - centre;
   double b = glm::dot(offset, motion);
   double c = glm::dot(offset, offset) - radius * radius;
-  dvec3 end = to - centre;
-  if (!enabled || glm::dot(end, end) < radius * radius) return to;
-  if (a < 0.0625 * radius * radius || c <= 0.0 || b >= 0.0) return to;
+  if (!enabled) return to;
+  if (a < 0.0625 * radius * radius || b >= 0.0) return to;
+  if (c <= 0.0) return from;
   double discriminant = b * b - a * c;
   if (discriminant <= 0.0) return to;
   double entry = (-b - std::sqrt(discriminant)) / a;

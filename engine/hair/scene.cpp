@@ -66,7 +66,7 @@ glm::dmat4 simulationTransform(const Scene& scene, double timeSeconds) {
 }
 
 uint32_t effectiveSubsteps(const Solver& solver) {
-  if (!solver.guards) return solver.substeps;
+  if (!solver.guards || !(solver.frameSeconds > 0.0) || !std::isfinite(solver.frameSeconds)) return solver.substeps;
   double gravity = glm::length(solver.gravity);
   double longest = solver.maxSubstepSeconds * (gravity > 9.81 ? std::sqrt(9.81 / gravity) : 1.0);
   double needed = std::ceil(solver.frameSeconds / longest - 1e-9);
