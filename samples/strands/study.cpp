@@ -52,6 +52,7 @@ struct StudyResult {
   double gpuMedianMs = 0, gpuP95Ms = 0, projections = 0;
   double positionError = NAN, tipError = NAN, maxStretch = 0, rmsStretch = 0, energyRatio = NAN;
   double penetration = 0;
+  double periodError = NAN; // pendulum: measured period / exact - 1
   uint64_t penetrating = 0, nonFinite = 0;
   double maxSpeed = 0;
 };
@@ -85,7 +86,7 @@ StudyCase straightCase(const std::string& name, uint32_t particles, double lengt
 std::vector<StudyCase> studyCases(bool quick) {
   uint32_t frames = quick ? 30 : 60;
   std::vector<StudyCase> cases;
-  cases.push_back(planarCase("pendulum", 1, 0.2, glm::radians(30.0), frames));
+  cases.push_back(planarCase("pendulum", 1, 0.2, glm::radians(30.0), 150)); // 2.5 s: the period needs two swings
   cases.push_back(planarCase("chain_drop", 10, 0.25, glm::radians(90.0), frames));
   cases.push_back(straightCase("hanging_rest", 16, 0.25, {0, -1, 0}, ReferenceKind::Rest, frames));
   StudyCase driven = straightCase("driven_root", 16, 0.25, {0, -1, 0}, ReferenceKind::Xpbd, frames);
@@ -200,7 +201,7 @@ StudyResult runOne(const vk::Context& context, const StudyCase& c, const StudyCo
   hair::StretchAccumulator stretch;
   hair::TrajectoryErrorAccumulator trajectory;
   double initialEnergy = NAN;
-  std::vector<double> gpuMs;
+  std::vector<double> gpuMs, tipX;
   for (uint32_t frame = 0; frame < c.frames; ++frame) {
     VkCommandBuffer cmd = vk::beginOneTimeCommands(context);
     vk::resetTimestamps(cmd, timestamps);
@@ -215,6 +216,11 @@ StudyResult runOne(const vk::Context& context, const StudyCase& c, const StudyCo
     std::memcpy(gpu.data(), bytes.data(), gpu.size() * sizeof(glm::vec4));
     measureFrame(result, c, gpu, previous, reference.empty() ? nullptr : &reference[frame], stretch, trajectory,
                  initialEnergy);
+    tipX.push_back(gpu.back().x);
+  }
+  if (c.reference == ReferenceKind::Ode && c.chain.lengths.size() == 1) {
+    double exact = hair::simplePendulumPeriod(c.chain.lengths[0], c.chain.gravity, c.theta0[0]);
+    result.periodError = hair::periodFromCrossings(tipX, c.scene.solver.frameSeconds) / exact - 1.0;
   }
   vk::destroyTimestampPool(context, timestamps);
   hair::destroySimulation(context, simulation);
@@ -251,6 +257,7 @@ nlohmann::json resultJson(const StudyResult& r) {
           {"tip_error", number(r.tipError)}, {"max_stretch", number(r.maxStretch)},
           {"rms_stretch", number(r.rmsStretch)}, {"energy_ratio", number(r.energyRatio)},
           {"penetration_max_m", number(r.penetration)}, {"penetration_count", r.penetrating},
+          {"period_error", number(r.periodError)},
           {"nan_count", r.nonFinite}, {"max_speed_m_s", number(r.maxSpeed)}};
 }
 
@@ -294,14 +301,16 @@ std::string markdownOf(const std::vector<StudyResult>& results, const std::vecto
     } else {
       md += "No configuration is under the tolerance.\n\n";
     }
-    md += "| solver | substeps | iterations | projections/frame | GPU ms median | p95 | E_pos | tip | max stretch | E/E0 | penetration m | NaN |\n";
-    md += "|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    md += "| solver | substeps | iterations | projections/frame | GPU ms median | p95 | E_pos | tip | max stretch | E/E0 | "
+          "period error | penetration m | NaN | max speed m/s |\n";
+    md += "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     for (const StudyResult& r : results) {
       if (r.scene != &c) continue;
-      std::snprintf(line, sizeof(line), "| %s | %u | %u | %.0f | %.3f | %.3f | %.3g | %.3g | %.3g | %.3f | %.3g | %llu |\n",
+      std::snprintf(line, sizeof(line),
+                    "| %s | %u | %u | %.0f | %.3f | %.3f | %.3g | %.3g | %.3g | %.3f | %.3g | %.3g | %llu | %.3g |\n",
                     r.config.family.c_str(), r.config.substeps, r.config.iterations, r.projections, r.gpuMedianMs,
-                    r.gpuP95Ms, r.positionError, r.tipError, r.maxStretch, r.energyRatio, r.penetration,
-                    (unsigned long long)r.nonFinite);
+                    r.gpuP95Ms, r.positionError, r.tipError, r.maxStretch, r.energyRatio, r.periodError, r.penetration,
+                    (unsigned long long)r.nonFinite, r.maxSpeed);
       md += line;
     }
   }
