@@ -53,19 +53,6 @@ uint64_t nonFiniteCount(const std::vector<glm::vec4>& values) {
   return count;
 }
 
-// Largest |l/l0 - 1| over the segments with a rest length (zero-length segments have no ratio).
-double stretchOf(const std::vector<glm::dvec3>& positions, const hair::StrandSet& set) {
-  double worst = 0.0;
-  for (const gpu::Strand& strand : set.strands)
-    for (uint32_t i = 1; i < strand.particleCount; ++i) {
-      uint32_t k = strand.firstParticle + i;
-      if (set.restLengths[k] <= 0.0f) continue;
-      double length = glm::length(positions[k] - positions[k - 1]);
-      double stretch = std::abs(length / set.restLengths[k] - 1.0);
-      worst = std::max(worst, std::isfinite(stretch) ? stretch : std::numeric_limits<double>::infinity());
-    }
-  return worst;
-}
 
 double maxDifference(const std::vector<glm::dvec3>& a, const std::vector<glm::dvec3>& b) {
   double worst = 0.0;
@@ -114,7 +101,7 @@ RunResult runScene(const vk::Context& context, const hair::Scene& scene, const h
     stepOnGpu(context, simulation, hair::frameSteps(scene, frame));
     std::vector<glm::vec4> raw = downloadVec4(context, simulation.positions);
     std::vector<glm::dvec3> positions = toDouble(raw);
-    result.maxStretch = std::max(result.maxStretch, stretchOf(positions, set));
+    result.maxStretch = std::max(result.maxStretch, maxStretch(positions, set));
     result.nonFinite += nonFiniteCount(raw) + nonFiniteCount(downloadVec4(context, simulation.velocities)) +
                         nonFiniteCount(downloadVec4(context, simulation.tangents));
     result.maxSpeed = std::max(result.maxSpeed, hair::maxRealizedSpeed(previous, positions, scene.solver.frameSeconds));
@@ -466,7 +453,7 @@ TEST_F(Stability, StrandsStartingInsideAColliderArePushedOut) {
       std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
       nonFinite += nonFiniteCount(positions) + nonFiniteCount(downloadVec4(context, simulation.tangents)) +
                    nonFiniteCount(downloadVec4(context, simulation.velocities));
-      stretch = std::max(stretch, stretchOf(toDouble(positions), set));
+      stretch = std::max(stretch, maxStretch(toDouble(positions), set));
       double depth = deepestPenetration(positions, scene.colliders, glm::dmat4(1.0));
       if (frame == 0) depthAfterFirst = depth;
       if (framesToOut < 0 && depth < 1e-5) framesToOut = int(frame) + 1;
@@ -738,7 +725,7 @@ TEST_F(Stability, RigidXpbdAtTheLimitIsStable) {
     std::vector<glm::vec4> raw = downloadVec4(context, simulation.positions);
     std::vector<glm::dvec3> positions = toDouble(raw);
     nonFinite += nonFiniteCount(raw) + nonFiniteCount(downloadVec4(context, simulation.velocities));
-    stretch = std::max(stretch, stretchOf(positions, set));
+    stretch = std::max(stretch, maxStretch(positions, set));
     last = hair::realizedEnergy(previous, positions, start.inverseMasses, scene.solver.gravity, scene.solver.frameSeconds);
     if (frame > 0) worstGain = std::max(worstGain, (last - initial) / scale);
     previous = positions;

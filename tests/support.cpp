@@ -4,7 +4,9 @@
 #include "vk/check.h"
 #include "vk/resources.h"
 
+#include <cmath>
 #include <cstdio>
+#include <limits>
 #include <cstdlib>
 #include <cstring>
 #include <sys/wait.h>
@@ -51,8 +53,10 @@ double maxStretch(const std::vector<glm::dvec3>& positions, const hair::StrandSe
   for (const gpu::Strand& strand : set.strands)
     for (uint32_t i = 1; i < strand.particleCount; ++i) {
       uint32_t k = strand.firstParticle + i;
+      if (set.restLengths[k] <= 0.0f) continue; // a zero-length segment has no ratio
       double length = glm::length(positions[k] - positions[k - 1]);
-      worst = std::max(worst, std::abs(length / set.restLengths[k] - 1.0));
+      double stretch = std::abs(length / set.restLengths[k] - 1.0);
+      worst = std::max(worst, std::isfinite(stretch) ? stretch : std::numeric_limits<double>::infinity());
     }
   return worst;
 }

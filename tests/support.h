@@ -25,7 +25,8 @@ void stepOnGpu(const vk::Context& context, const hair::Simulation& simulation,
                const std::vector<hair::StepInput>& steps);
 std::vector<glm::vec4> downloadVec4(const vk::Context& context, const vk::Buffer& buffer);
 
-// Largest |segment length / rest length - 1| over every segment.
+// Largest |segment length / rest length - 1| over every segment with a rest length (infinite
+// when a segment is not finite).
 double maxStretch(const std::vector<glm::dvec3>& positions, const hair::StrandSet& set);
 
 struct CommandResult {
