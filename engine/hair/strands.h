@@ -9,7 +9,7 @@
 namespace hair {
 
 struct StrandSet {
-  std::vector<glm::vec4> positions;   // world, w = inverse mass (0 = pinned root)
+  std::vector<glm::vec4> positions;   // simulation space (world minus the head origin), w = inverse mass
   std::vector<float> restLengths;     // per particle: the segment ending here (0 at roots)
   std::vector<glm::vec4> restPose;    // per particle: the rest position in head space (w unused)
   std::vector<gpu::Strand> strands;
