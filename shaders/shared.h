@@ -42,6 +42,7 @@ SHARED_CONST kBindingStrandTexture = 4;    // RGBA: R noise, G shift1, B shift2,
 SHARED_CONST kBindingBaseTexture = 5;      // RGBA base colour
 SHARED_CONST kBindingMeshPositions = 6;    // vec4[vertices]: head mesh, mesh space
 SHARED_CONST kBindingMeshNormals = 7;      // vec4[vertices]: head mesh, mesh space
+SHARED_CONST kBindingRenderSegments = 8;   // uint[2 * segments]: particle pairs (vertex-shader expansion)
 
 // The procedural head sphere: a UV sphere of kHeadStacks x kHeadSlices quads.
 SHARED_CONST kHeadStacks = 32;

@@ -83,6 +83,20 @@ TEST(Render, DefaultSceneMatchesTheReferenceImage) {
   EXPECT_GT(coverage(image), 0.1); // not blank: the hair covers a good part of the frame
 }
 
+// The vertex-shader expansion draws the same triangles as the geometry shader: the images agree
+// (measured on lavapipe: mean 0.0024 levels, max 30 on a few edge pixels).
+TEST(Render, VertexExpansionMatchesTheGeometryShader) {
+  hair::Scene scene = hair::defaultScene();
+  scene.expansion = hair::Expansion::Geometry;
+  vk::Rgba8Image geometry = renderScene(scene);
+  scene.expansion = hair::Expansion::Vertex;
+  vk::Rgba8Image vertex = renderScene(scene);
+  ImageDifference difference = compare(geometry, vertex);
+  std::printf("vertex against geometry expansion: mean %.4f levels, max %d\n", difference.meanLevels, difference.maxLevels);
+  EXPECT_LT(difference.meanLevels, 0.05);
+  EXPECT_LT(difference.fractionAbove32, 0.0005);
+}
+
 // The Sintel asset (TressFX hair on a glTF head, in centimetres): hair on the head, at the right
 // place and scale, as the reference shows.
 TEST(Render, SintelSceneMatchesTheReferenceImage) {

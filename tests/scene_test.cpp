@@ -145,6 +145,15 @@ TEST(FramePlan, NoHeadMeansNoHeadPipeline) {
   EXPECT_EQ(plan.passes.back().pipelines, std::vector<std::string>{"strands"});
 }
 
+TEST(FramePlan, VertexExpansionHasNoGeometryShader) {
+  hair::Scene scene = hair::defaultScene();
+  scene.expansion = hair::Expansion::Vertex;
+  EXPECT_EQ(planFor(scene).pipeline("strands")->shaders, (std::vector<std::string>{"strands_quad.vert", "strands.frag"}));
+  scene.expansion = hair::Expansion::Geometry;
+  EXPECT_EQ(planFor(scene).pipeline("strands")->shaders,
+            (std::vector<std::string>{"strands.vert", "strands.geom", "strands.frag"}));
+}
+
 TEST(FramePlan, SecondaryLobeOffIsCompiledOut) {
   hair::Scene scene = hair::defaultScene();
   scene.material.secondaryLobe = false;

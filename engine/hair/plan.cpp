@@ -61,9 +61,9 @@ void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
     plan.buffers.push_back({"mesh_indices", uint64_t(plan.headIndexCount) * sizeof(uint32_t)});
   }
   if (plan.drawStrands) {
-    plan.pipelines.push_back({"strands",
-                              {"strands.vert", "strands.geom", "strands.frag"},
-                              {{"secondary_lobe", plan.secondaryLobe ? 1u : 0u}}});
+    std::vector<std::string> shaders = {"strands.vert", "strands.geom", "strands.frag"};
+    if (plan.expansion == Expansion::Vertex) shaders = {"strands_quad.vert", "strands.frag"};
+    plan.pipelines.push_back({"strands", shaders, {{"secondary_lobe", plan.secondaryLobe ? 1u : 0u}}});
     pass.pipelines.push_back("strands");
     plan.buffers.push_back({"segment_indices", uint64_t(plan.segmentCount) * 2 * sizeof(uint32_t)});
     plan.buffers.push_back({"attributes", uint64_t(plan.particleCount) * sizeof(gpu::ParticleAttributes)});
@@ -122,6 +122,7 @@ FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& hea
   plan.head = scene.head.shape;
   plan.headIndexCount = plan.head == HeadShape::Mesh ? uint32_t(headMesh.indices.size()) : 0;
   plan.secondaryLobe = plan.drawStrands && scene.material.secondaryLobe;
+  plan.expansion = scene.expansion == Expansion::Vertex ? Expansion::Vertex : Expansion::Geometry;
 
   uint64_t particles = plan.particleCount;
   plan.buffers.push_back({"positions", particles * sizeof(glm::vec4)});

@@ -41,19 +41,21 @@ RenderTarget createTarget(const vk::Context& context, uint32_t width, uint32_t h
   return target;
 }
 
-VkPipeline createStrandPipeline(const vk::Context& context, const StrandRenderer& renderer, bool secondaryLobe) {
+VkPipeline createStrandPipeline(const vk::Context& context, const StrandRenderer& renderer, const FramePlan& plan) {
+  const std::vector<std::string>& shaders = plan.pipeline("strands")->shaders;
+  bool vertexExpansion = plan.expansion == Expansion::Vertex;
   vk::GraphicsPipelineDesc desc;
-  desc.vertex = vk::loadShader(context, "strands.vert");
-  desc.geometry = vk::loadShader(context, "strands.geom");
-  desc.fragment = vk::loadShader(context, "strands.frag");
-  desc.constants.set(gpu::kSpecSecondaryLobe, secondaryLobe ? 1 : 0);
-  desc.topology = VK_PRIMITIVE_TOPOLOGY_LINE_LIST;
+  desc.vertex = vk::loadShader(context, shaders.front());
+  desc.geometry = vertexExpansion ? VK_NULL_HANDLE : vk::loadShader(context, shaders[1]);
+  desc.fragment = vk::loadShader(context, shaders.back());
+  desc.constants.set(gpu::kSpecSecondaryLobe, plan.secondaryLobe ? 1 : 0);
+  desc.topology = vertexExpansion ? VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST : VK_PRIMITIVE_TOPOLOGY_LINE_LIST;
   desc.colorFormat = kColorFormat;
   desc.depthFormat = kDepthFormat;
   desc.samples = renderer.target.samples;
   VkPipeline pipeline = vk::createGraphicsPipeline(context, renderer.layout, desc);
   for (VkShaderModule module : {desc.vertex, desc.geometry, desc.fragment})
-    vkDestroyShaderModule(context.device, module, nullptr);
+    if (module) vkDestroyShaderModule(context.device, module, nullptr);
   return pipeline;
 }
 
@@ -83,6 +85,7 @@ void createPipelines(const vk::Context& context, const FramePlan& plan, StrandRe
     bindings.push_back({gpu::kBindingRenderAttributes, storage, vertex});
     bindings.push_back({gpu::kBindingStrandTexture, sampled, fragment});
     bindings.push_back({gpu::kBindingBaseTexture, sampled, fragment});
+    if (plan.expansion == Expansion::Vertex) bindings.push_back({gpu::kBindingRenderSegments, storage, vertex});
   }
   if (plan.head == HeadShape::Mesh) {
     bindings.push_back({gpu::kBindingMeshPositions, storage, vertex});
@@ -90,7 +93,7 @@ void createPipelines(const vk::Context& context, const FramePlan& plan, StrandRe
   }
   renderer.setLayout = vk::createPushDescriptorLayout(context, bindings);
   renderer.layout = vk::createPipelineLayout(context, renderer.setLayout, graphics, 128);
-  if (plan.drawStrands) renderer.strandPipeline = createStrandPipeline(context, renderer, plan.secondaryLobe);
+  if (plan.drawStrands) renderer.strandPipeline = createStrandPipeline(context, renderer, plan);
   if (plan.head != HeadShape::None) renderer.headPipeline = createHeadPipeline(context, renderer, plan.head);
 }
 
@@ -119,7 +122,9 @@ StrandRenderer createRenderer(const vk::Context& context, const FramePlan& plan,
   const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
   std::vector<uint32_t> indices = segmentIndices(set);
   renderer.indexCount = uint32_t(indices.size());
-  renderer.indices = uploadPlanned(context, plan, "segment_indices", VK_BUFFER_USAGE_INDEX_BUFFER_BIT, indices.data());
+  renderer.vertexExpansion = plan.expansion == Expansion::Vertex;
+  renderer.indices = uploadPlanned(context, plan, "segment_indices",
+                                   VK_BUFFER_USAGE_INDEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, indices.data());
   renderer.attributes = uploadPlanned(context, plan, "attributes", storage, set.attributes.data());
   gpu::Material material = materialBlock(scene);
   renderer.material = uploadPlanned(context, plan, "material", VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, &material);
@@ -248,8 +253,12 @@ void drawStrands(VkCommandBuffer cmd, const StrandRenderer& renderer, const Scen
                                 float(renderer.strandCount), 0.0f);
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, renderer.strandPipeline);
     vkCmdPushConstants(cmd, renderer.layout, stages, 0, sizeof(draw), &draw);
-    vkCmdBindIndexBuffer(cmd, renderer.indices.buffer, 0, VK_INDEX_TYPE_UINT32);
-    vkCmdDrawIndexed(cmd, renderer.indexCount, 1, 0, 0, 0);
+    if (renderer.vertexExpansion) { // six vertices per segment, pulled in the vertex shader
+      vkCmdDraw(cmd, renderer.indexCount / 2 * 6, 1, 0, 0);
+    } else {
+      vkCmdBindIndexBuffer(cmd, renderer.indices.buffer, 0, VK_INDEX_TYPE_UINT32);
+      vkCmdDrawIndexed(cmd, renderer.indexCount, 1, 0, 0, 0);
+    }
   }
 
 void pushDescriptors(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
@@ -257,7 +266,8 @@ void pushDescriptors(VkCommandBuffer cmd, const vk::Context& context, const Stra
   VkDescriptorBufferInfo buffers[] = {
       {simulation.positions.buffer, 0, VK_WHOLE_SIZE},   {simulation.tangents.buffer, 0, VK_WHOLE_SIZE},
       {renderer.attributes.buffer, 0, VK_WHOLE_SIZE},    {renderer.material.buffer, 0, VK_WHOLE_SIZE},
-      {renderer.meshPositions.buffer, 0, VK_WHOLE_SIZE}, {renderer.meshNormals.buffer, 0, VK_WHOLE_SIZE}};
+      {renderer.meshPositions.buffer, 0, VK_WHOLE_SIZE}, {renderer.meshNormals.buffer, 0, VK_WHOLE_SIZE},
+      {renderer.indices.buffer, 0, VK_WHOLE_SIZE}};
   VkDescriptorImageInfo images[] = {
       {renderer.sampler, renderer.strandTexture.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL},
       {renderer.sampler, renderer.baseTexture.view, VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL}};
@@ -268,6 +278,7 @@ void pushDescriptors(VkCommandBuffer cmd, const vk::Context& context, const Stra
     writes.push_back(vk::storageBufferWrite(gpu::kBindingRenderAttributes, &buffers[2]));
     writes.push_back(vk::sampledImageWrite(gpu::kBindingStrandTexture, &images[0]));
     writes.push_back(vk::sampledImageWrite(gpu::kBindingBaseTexture, &images[1]));
+    if (renderer.vertexExpansion) writes.push_back(vk::storageBufferWrite(gpu::kBindingRenderSegments, &buffers[6]));
   }
   if (renderer.head == HeadShape::Mesh) {
     writes.push_back(vk::storageBufferWrite(gpu::kBindingMeshPositions, &buffers[4]));

@@ -38,6 +38,7 @@ struct StrandRenderer {
   vk::Image baseTexture;
   VkSampler sampler = VK_NULL_HANDLE;
   uint32_t indexCount = 0;
+  bool vertexExpansion = false; // quads from the vertex shader instead of the geometry shader
   uint32_t strandCount = 0;
   RenderTarget target;
 };

@@ -132,6 +132,11 @@ struct Camera {
   double farMeters = 10.0;
 };
 
+// How segments become camera-facing quads: a geometry shader, or six vertices per segment in the
+// vertex shader (the same triangles). Auto picks what `strands bench --expansion` measured faster
+// (samples/strands/app.cpp has the figures).
+enum class Expansion { Auto, Geometry, Vertex };
+
 struct Scene {
   StrandSettings strands;
   Head head;
@@ -143,6 +148,7 @@ struct Scene {
   Camera camera;
   uint32_t width = 1280;
   uint32_t height = 720;
+  Expansion expansion = Expansion::Auto;
   std::string directory; // where the scene file was; relative asset paths start here
 };
 

@@ -284,6 +284,8 @@ void readScene(Reader& r, Scene& scene) {
   r.object("output", [&](Reader& o) {
     o.count("width", scene.width, 16, 16384);
     o.count("height", scene.height, 16, 16384);
+    int expansion = o.choice("expansion", {"auto", "geometry", "vertex"});
+    if (expansion >= 0) scene.expansion = Expansion(expansion);
   });
   r.finish();
 }
@@ -327,6 +329,11 @@ json materialJson(const MaterialSettings& m) {
           {"base_color", vec(m.baseColor)},
           {"root_width", m.rootWidthMeters},
           {"tip_width", m.tipWidthMeters}};
+}
+
+const char* expansionName(Expansion expansion) {
+  const char* names[] = {"auto", "geometry", "vertex"};
+  return names[int(expansion)];
 }
 
 json solverJson(const Solver& s) {
@@ -383,7 +390,7 @@ json sceneToJson(const Scene& scene) {
             {"fov_degrees", camera.fovYDegrees},
             {"near", camera.nearMeters},
             {"far", camera.farMeters}}},
-          {"output", {{"width", scene.width}, {"height", scene.height}}}};
+          {"output", {{"width", scene.width}, {"height", scene.height}, {"expansion", expansionName(scene.expansion)}}}};
 }
 
 bool parseScene(const std::string& text, const std::string& name, const std::string& directory, Scene& scene,

@@ -155,6 +155,10 @@ Created createApp(App& app, const AppOptions& options, std::string& error) {
   app.surface = surface;
   if (!vk::createDevice(app.context, options.context, surface, error))
     return options.context.deviceIndex >= 0 ? Created::BadInput : Created::Failed;
+  // Auto: what `strands bench --expansion` measured faster. On lavapipe the geometry shader wins
+  // (default scene: 149 against 226 ms at 320x180, 380-467 against 470-487 ms at 1280x720); no
+  // other device has been measured yet, so the geometry path is the default everywhere.
+  if (app.scene.expansion == hair::Expansion::Auto) app.scene.expansion = hair::Expansion::Geometry;
   app.plan = hair::makePlan(app.scene, app.assets.strands, app.assets.headMesh, app.context.maxColorDepthSamples,
                             options.diagnostics);
   app.energyFloor = energyFloor(app.scene, app.assets.strands);

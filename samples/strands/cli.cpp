@@ -109,6 +109,17 @@ const std::vector<Flag>& flags() {
        [](Options& o, const std::string& v) { return parseNumber(v, 0.0, 1.0, false, o.scene.solver.damping); }},
       {"--gravity", "view render bench plan", "X,Y,Z", "gravity in m/s^2 (default 0,-9.81,0)",
        [](Options& o, const std::string& v) { return parseVector(v, o.scene.solver.gravity); }},
+      {"--expansion", "view render bench plan", "MODE",
+       "segments to quads: auto (per device), geometry (geometry shader) or vertex (vertex shader)",
+       [](Options& o, const std::string& v) {
+         const char* names[] = {"auto", "geometry", "vertex"};
+         for (int i = 0; i < 3; ++i)
+           if (v == names[i]) {
+             o.scene.expansion = hair::Expansion(i);
+             return std::string();
+           }
+         return "must be auto, geometry or vertex" + got(v);
+       }},
       {"--no-collision", "view render bench plan", nullptr, "strands pass through the head",
        [](Options& o, const std::string&) { o.scene.colliders.clear(); return std::string(); }},
       {"--no-animation", "view render bench plan", nullptr, "the head stays still",

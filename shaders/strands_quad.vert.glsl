@@ -1,0 +1,40 @@
+// The vertex-shader expansion: six vertices per segment, two triangles of the same quad the
+// geometry shader emits (strand_quad.glsl), pulled from the simulation's buffers by index. No
+// geometry stage: on some devices (lavapipe among them) this is the faster path; `strands bench
+// --expansion` measures both.
+#version 460
+#extension GL_GOOGLE_include_directive : require
+#include "shared.h"
+
+layout(std430, binding = kBindingRenderPositions) readonly buffer Positions { vec4 positions[]; };
+layout(std430, binding = kBindingRenderTangents) readonly buffer Tangents { vec4 tangents[]; };
+layout(std430, binding = kBindingRenderAttributes) readonly buffer Attributes { ParticleAttributes attributes[]; };
+layout(std430, binding = kBindingRenderSegments) readonly buffer Segments { uint segmentParticles[]; };
+
+layout(location = 0) out vec3 outTangent;
+layout(location = 1) out vec3 outNormal;
+layout(location = 2) out vec3 outWorld;
+layout(location = 3) out vec2 outStrandCoord;
+
+layout(push_constant) uniform Push { DrawParams draw; };
+
+#include "safe_math.glsl"
+#include "strand_quad.glsl"
+
+void main() {
+  const int corners[6] = int[6](0, 1, 2, 2, 1, 3); // the geometry shader's strip as two triangles
+  uint segment = uint(gl_VertexIndex) / 6u;
+  int corner = corners[uint(gl_VertexIndex) % 6u];
+  int end = corner >> 1;
+  uint first = segmentParticles[2u * segment], second = segmentParticles[2u * segment + 1u];
+  uint particle = end == 0 ? first : second;
+  vec3 segmentDirection = safeNormalize(positions[second].xyz - positions[first].xyz, vec3(0.0, -1.0, 0.0));
+  ParticleAttributes particleAttributes = attributes[particle];
+  QuadCorner quad = quadCorner(positions[particle].xyz, tangents[particle].xyz, segmentDirection,
+                               particleAttributes.rootDistance, corner & 1);
+  gl_Position = quad.clip;
+  outTangent = quad.tangent;
+  outNormal = quad.normal;
+  outWorld = quad.world;
+  outStrandCoord = vec2((float(particleAttributes.strandIndex) + 0.5) / draw.widthCount.z, particleAttributes.rootDistance);
+}
