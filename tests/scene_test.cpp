@@ -81,6 +81,9 @@ TEST(SceneFile, BadScenesGetOneClearError) {
             "scene.json: animation.keyframes: needs at least one keyframe when animation.type is \"keyframes\"");
   EXPECT_EQ(parseError("{\"strands\": {\"count\": 5000000, \"particles\": 64}}"),
             "scene.json: strands.count: 320000000 particles (count x particles) is more than the limit of 67108864");
+  EXPECT_EQ(parseError("{\"output\": {\"msaa\": 3}}"), "scene.json: output.msaa: must be 1, 2, 4 or 8 (got 3)");
+  EXPECT_EQ(parseError("{\"output\": {\"expansion\": \"mesh\"}}"),
+            "scene.json: output.expansion: must be one of \"auto\", \"geometry\", \"vertex\" (got \"mesh\")");
   EXPECT_EQ(parseError("{\"camera\": {\"eye\": [0, 0, 1], \"target\": [0, 0, 1]}}"),
             "scene.json: camera.target: must differ from camera.eye");
 }
@@ -152,6 +155,20 @@ TEST(FramePlan, VertexExpansionHasNoGeometryShader) {
   scene.expansion = hair::Expansion::Geometry;
   EXPECT_EQ(planFor(scene).pipeline("strands")->shaders,
             (std::vector<std::string>{"strands.vert", "strands.geom", "strands.frag"}));
+}
+
+TEST(FramePlan, WithoutMsaaThereIsNoMultisampledImage) {
+  hair::Scene scene = hair::defaultScene();
+  hair::SceneAssets assets;
+  std::string error;
+  ASSERT_TRUE(hair::loadSceneAssets(scene, assets, error)) << error;
+  auto has = [](const hair::FramePlan& plan, const std::string& name) {
+    for (const hair::BufferPlan& image : plan.images)
+      if (image.name == name) return true;
+    return false;
+  };
+  EXPECT_TRUE(has(hair::makePlan(scene, assets.strands, assets.headMesh, 4), "msaa_color"));
+  EXPECT_FALSE(has(hair::makePlan(scene, assets.strands, assets.headMesh, 1), "msaa_color"));
 }
 
 TEST(FramePlan, SecondaryLobeOffIsCompiledOut) {

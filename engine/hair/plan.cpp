@@ -123,6 +123,7 @@ FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& hea
   plan.headIndexCount = plan.head == HeadShape::Mesh ? uint32_t(headMesh.indices.size()) : 0;
   plan.secondaryLobe = plan.drawStrands && scene.material.secondaryLobe;
   plan.expansion = scene.expansion == Expansion::Vertex ? Expansion::Vertex : Expansion::Geometry;
+  plan.samples = samples;
 
   uint64_t particles = plan.particleCount;
   plan.buffers.push_back({"positions", particles * sizeof(glm::vec4)});

@@ -48,6 +48,7 @@ struct FramePlan {
   HeadShape head = HeadShape::None;
   bool secondaryLobe = false;
   Expansion expansion = Expansion::Geometry; // resolved: Geometry or Vertex
+  uint32_t samples = 1;                       // MSAA of the render targets
   uint32_t strandCount = 0, particleCount = 0, segmentCount = 0, headIndexCount = 0;
   std::vector<PassPlan> passes;
   std::vector<PipelinePlan> pipelines;

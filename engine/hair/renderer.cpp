@@ -27,9 +27,9 @@ gpu::Material materialBlock(const Scene& scene) {
   return block;
 }
 
-RenderTarget createTarget(const vk::Context& context, uint32_t width, uint32_t height) {
+RenderTarget createTarget(const vk::Context& context, uint32_t width, uint32_t height, uint32_t samples) {
   RenderTarget target;
-  target.samples = context.maxColorDepthSamples;
+  target.samples = VkSampleCountFlagBits(samples);
   target.resolved = vk::createImage(context, width, height, kColorFormat,
                                     VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT);
   if (target.samples != VK_SAMPLE_COUNT_1_BIT)
@@ -142,7 +142,7 @@ StrandRenderer createRenderer(const vk::Context& context, const FramePlan& plan,
   vk::uploadImageRgba8(context, renderer.baseTexture, makeBaseTexture(scene.material).data());
   renderer.sampler = vk::createLinearRepeatSampler(context);
   }
-  renderer.target = createTarget(context, scene.width, scene.height);
+  renderer.target = createTarget(context, scene.width, scene.height, plan.samples);
   createPipelines(context, plan, renderer);
   return renderer;
 }

@@ -149,6 +149,7 @@ struct Scene {
   uint32_t width = 1280;
   uint32_t height = 720;
   Expansion expansion = Expansion::Auto;
+  uint32_t msaa = 4; // samples asked for; the device's highest count at most this is used
   std::string directory; // where the scene file was; relative asset paths start here
 };
 

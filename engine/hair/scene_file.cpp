@@ -284,6 +284,8 @@ void readScene(Reader& r, Scene& scene) {
   r.object("output", [&](Reader& o) {
     o.count("width", scene.width, 16, 16384);
     o.count("height", scene.height, 16, 16384);
+    o.count("msaa", scene.msaa, 1, 8);
+    if (o.ok() && (scene.msaa & (scene.msaa - 1)) != 0) o.fail("msaa", "must be 1, 2, 4 or 8 (got " + std::to_string(scene.msaa) + ")");
     int expansion = o.choice("expansion", {"auto", "geometry", "vertex"});
     if (expansion >= 0) scene.expansion = Expansion(expansion);
   });
@@ -390,7 +392,8 @@ json sceneToJson(const Scene& scene) {
             {"fov_degrees", camera.fovYDegrees},
             {"near", camera.nearMeters},
             {"far", camera.farMeters}}},
-          {"output", {{"width", scene.width}, {"height", scene.height}, {"expansion", expansionName(scene.expansion)}}}};
+          {"output", {{"width", scene.width}, {"height", scene.height}, {"expansion", expansionName(scene.expansion)},
+                      {"msaa", scene.msaa}}}};
 }
 
 bool parseScene(const std::string& text, const std::string& name, const std::string& directory, Scene& scene,

@@ -141,6 +141,10 @@ VkSampleCountFlagBits highestSampleCount(VkSampleCountFlags flags, uint32_t limi
 } // namespace
 
 uint32_t validationMessageCount() { return gValidationMessages.load(); }
+
+VkSampleCountFlagBits samplesAtMost(const Context& context, uint32_t wanted) {
+  return highestSampleCount(context.colorDepthSampleCounts, wanted);
+}
 void resetValidationMessageCount() { gValidationMessages = 0; }
 
 bool createInstance(Context& context, const ContextOptions& options, std::string& error) {
@@ -211,8 +215,7 @@ bool createDevice(Context& context, const ContextOptions& options, VkSurfaceKHR 
   context.deviceName = context.properties.deviceName;
   context.driverName = std::string(driver.driverName) + " " + driver.driverInfo;
   const VkPhysicalDeviceLimits& limits = context.properties.limits;
-  context.maxColorDepthSamples = highestSampleCount(
-      limits.framebufferColorSampleCounts & limits.framebufferDepthSampleCounts, 4);
+  context.colorDepthSampleCounts = limits.framebufferColorSampleCounts & limits.framebufferDepthSampleCounts;
 
   float priority = 1.0f;
   VkDeviceQueueCreateInfo queueInfo = {VK_STRUCTURE_TYPE_DEVICE_QUEUE_CREATE_INFO};

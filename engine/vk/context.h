@@ -30,7 +30,7 @@ struct Context {
   VkPhysicalDeviceMemoryProperties memory = {};
   std::string deviceName;
   std::string driverName; // driver name and info, e.g. "llvmpipe (Mesa 22.3.6)"
-  VkSampleCountFlagBits maxColorDepthSamples = VK_SAMPLE_COUNT_1_BIT;
+  VkSampleCountFlags colorDepthSampleCounts = VK_SAMPLE_COUNT_1_BIT; // MSAA counts usable with depth
   PFN_vkCmdPushDescriptorSetKHR cmdPushDescriptorSet = nullptr;
 };
 
@@ -39,6 +39,9 @@ bool createInstance(Context& context, const ContextOptions& options, std::string
 // Picks and creates the device. `surface` may be VK_NULL_HANDLE; if set, the queue must present to it.
 bool createDevice(Context& context, const ContextOptions& options, VkSurfaceKHR surface, std::string& error);
 void destroyContext(Context& context);
+
+// The highest sample count the device offers for colour with depth that is at most `wanted`.
+VkSampleCountFlagBits samplesAtMost(const Context& context, uint32_t wanted);
 
 // Validation warnings and errors counted since the last reset (loader and info messages ignored).
 uint32_t validationMessageCount();

@@ -159,7 +159,7 @@ Created createApp(App& app, const AppOptions& options, std::string& error) {
   // (default scene: 149 against 226 ms at 320x180, 380-467 against 470-487 ms at 1280x720); no
   // other device has been measured yet, so the geometry path is the default everywhere.
   if (app.scene.expansion == hair::Expansion::Auto) app.scene.expansion = hair::Expansion::Geometry;
-  app.plan = hair::makePlan(app.scene, app.assets.strands, app.assets.headMesh, app.context.maxColorDepthSamples,
+  app.plan = hair::makePlan(app.scene, app.assets.strands, app.assets.headMesh, vk::samplesAtMost(app.context, app.scene.msaa),
                             options.diagnostics);
   app.energyFloor = energyFloor(app.scene, app.assets.strands);
   if (!fitsDevice(app.context, app.plan, error)) return Created::BadInput;

@@ -118,7 +118,7 @@ int runPlan(const Options& options) {
     std::fprintf(stderr, "strands plan: %s\n", error.c_str());
     return kExitUsage;
   }
-  const uint32_t samples = 4; // what the renderer asks for; a device without 4x MSAA uses 1
+  const uint32_t samples = options.scene.msaa; // what the renderer asks for; the device may offer fewer
   nlohmann::json plan = hair::planToJson(hair::makePlan(options.scene, assets.strands, assets.headMesh, samples));
   plan["scene"] = options.scenePath.empty() ? "built-in default" : options.scenePath;
   plan["msaa_samples"] = samples;
