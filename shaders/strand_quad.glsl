@@ -1,7 +1,17 @@
 // One corner of a segment's camera-facing quad, shared by the geometry-shader and vertex-shader
 // expansions so both draw the very same triangles. Gram-Schmidt against the view vector gives the
 // quad normal N = V - T (V.T) and the side B = T x N; when T is parallel to V any perpendicular
-// serves as N. `end` 0 is the segment's first particle, `across` 0 the side at -B.
+// serves as N. `end` 0 is the segment's first particle, `across` 0 the side at -B. The outputs are
+// what strands.frag.glsl reads.
+layout(location = 0) out vec3 outTangent;
+layout(location = 1) out vec3 outNormal;
+layout(location = 2) out vec3 outWorld;
+layout(location = 3) out vec2 outStrandCoord;
+
+layout(push_constant) uniform Push { DrawParams draw; };
+
+#include "safe_math.glsl"
+
 struct QuadCorner {
   vec4 clip;
   vec3 tangent;
