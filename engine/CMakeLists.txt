@@ -12,4 +12,4 @@ add_library(strands_hair STATIC
   hair/renderer.cpp hair/strand_files.cpp hair/mesh.cpp hair/assets.cpp hair/plan.cpp hair/scene_file.cpp
   hair/pendulum_ode.cpp hair/xpbd_reference.cpp hair/metrics.cpp)
 target_include_directories(strands_hair PUBLIC ${CMAKE_CURRENT_SOURCE_DIR} ${CMAKE_SOURCE_DIR}/shaders)
-target_link_libraries(strands_hair PUBLIC strands_vk nlohmann_json::nlohmann_json Boost::headers)
+target_link_libraries(strands_hair PUBLIC strands_vk nlohmann_json::nlohmann_json Threads::Threads Boost::headers)

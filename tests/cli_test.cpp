@@ -91,6 +91,21 @@ TEST(Cli, BenchWritesMedianAndP95PerPass) {
   EXPECT_LT(diagnostics["energy_ratio"].get<double>(), 1.05); // DFTL does not create energy
 }
 
+// The CPU baseline times the same step (the double reference) on one thread and on all of them.
+TEST(Cli, BenchTimesTheCpuBaseline) {
+  std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/bench_cpu.json";
+  CommandResult result = runStrands("bench --cpu-baseline --frames 4 --warmup 1 --strands 200 --width 64 --height 64 "
+                                    "--json '" + path + "'");
+  ASSERT_EQ(result.status, 0) << result.output;
+  std::ifstream file(path);
+  nlohmann::json cpu = nlohmann::json::parse(file)["cpu_baseline"];
+  EXPECT_EQ(cpu["precision"], "double");
+  EXPECT_GT(cpu["one_thread_ms"].get<double>(), 0.0);
+  EXPECT_GT(cpu["all_threads_ms"].get<double>(), 0.0);
+  EXPECT_GE(cpu["threads"].get<int>(), 1);
+  EXPECT_GT(cpu["gpu_speedup_over_one_thread"].get<double>(), 0.0);
+}
+
 TEST(Cli, ViewPresentsFramesInARealWindowWithoutValidationMessages) {
   CommandResult result = runStrandsUnderXvfb("view --validate --diagnostics --frames 12 --strands 400 --width 320 --height 240");
   if (result.status == -1) GTEST_SKIP() << "xvfb-run is not installed (third_party/install-deps.sh installs it)";

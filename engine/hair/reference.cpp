@@ -2,7 +2,9 @@
 // includes: same order of operations, same collision projections, same fallbacks and guards.
 #include "reference.h"
 
+#include <algorithm>
 #include <cmath>
+#include <thread>
 
 namespace hair {
 namespace {
@@ -196,13 +198,14 @@ void pbdStep(ReferenceState& state, const StrandSet& set, const gpu::Strand& str
   }
 }
 
-void resetToRestPose(ReferenceState& state, const StrandSet& set, const gpu::Strand& strand, const StepInput& in) {
+void resetToRestPose(ReferenceState& state, const StrandSet& set, const gpu::Strand& strand, const StepInput& in,
+                     uint32_t& resets) {
   for (uint32_t i = 0; i < strand.particleCount; ++i) {
     uint32_t k = strand.firstParticle + i;
     state.positions[k] = dvec3(in.headTransform * glm::dvec4(dvec3(set.restPose[k]), 1.0));
     state.velocities[k] = dvec3(0.0);
   }
-  ++state.resets;
+  ++resets;
 }
 
 bool strandIsFinite(const ReferenceState& state, const gpu::Strand& strand) {
@@ -228,6 +231,27 @@ void writeTangents(ReferenceState& state, uint32_t first, uint32_t count, dvec3 
   }
 }
 
+// Steps strands [begin, end): every strand touches only its own particles, so ranges run in parallel.
+uint32_t stepStrands(ReferenceState& state, const StrandSet& set, const Step& step, size_t begin, size_t end) {
+  const StepInput& in = step.input;
+  glm::dmat3 rotation = glm::dmat3(in.headTransform);
+  uint32_t resets = 0;
+  for (size_t s = begin; s < end; ++s) {
+    const gpu::Strand& strand = set.strands[s];
+    if (strand.particleCount == 0) continue;
+    dvec3 root = dvec3(in.headTransform * glm::dvec4(dvec3(strand.rootLocal), 1.0));
+    dvec3 rootOld = state.positions[strand.firstParticle];
+    if (glm::distance(root, rootOld) > double(float(in.teleportMeters))) resetToRestPose(state, set, strand, in, resets);
+    else if (isPbdFamily(in.method)) pbdStep(state, set, strand, step, root, rootOld);
+    else dftlStep(state, set, strand, step, root, rootOld);
+    if (in.guards && !strandIsFinite(state, strand)) resetToRestPose(state, set, strand, in, resets);
+    if (in.writeTangents)
+      writeTangents(state, strand.firstParticle, strand.particleCount,
+                    safeNormalize(rotation * dvec3(strand.directionLocal), dvec3(0, -1, 0)));
+  }
+  return resets;
+}
+
 } // namespace
 
 ReferenceState referenceInitialState(const StrandSet& set) {
@@ -239,25 +263,24 @@ ReferenceState referenceInitialState(const StrandSet& set) {
 }
 
 void referenceStep(ReferenceState& state, const StrandSet& set, const StepInput& in,
-                   const std::vector<SphereCollider>& colliders) {
+                   const std::vector<SphereCollider>& colliders, uint32_t threads) {
   if (!(in.dtSeconds > 0.0)) return;
   Step step{in, {}};
   for (const SphereCollider& collider : colliders) // the same inputs the GPU gets (float), stepped in double
     step.spheres.push_back({dvec3(in.headTransform * glm::dvec4(dvec3(glm::vec3(collider.centre)), 1.0)),
                             double(float(collider.radiusMeters))});
-  glm::dmat3 rotation = glm::dmat3(in.headTransform);
-  for (const gpu::Strand& strand : set.strands) {
-    if (strand.particleCount == 0) continue;
-    dvec3 root = dvec3(in.headTransform * glm::dvec4(dvec3(strand.rootLocal), 1.0));
-    dvec3 rootOld = state.positions[strand.firstParticle];
-    if (glm::distance(root, rootOld) > double(float(in.teleportMeters))) resetToRestPose(state, set, strand, in);
-    else if (isPbdFamily(in.method)) pbdStep(state, set, strand, step, root, rootOld);
-    else dftlStep(state, set, strand, step, root, rootOld);
-    if (in.guards && !strandIsFinite(state, strand)) resetToRestPose(state, set, strand, in);
-    if (in.writeTangents)
-      writeTangents(state, strand.firstParticle, strand.particleCount,
-                    safeNormalize(rotation * dvec3(strand.directionLocal), dvec3(0, -1, 0)));
+  size_t strands = set.strands.size();
+  threads = std::max<uint32_t>(1, std::min<size_t>(threads, strands));
+  if (threads == 1) {
+    state.resets += stepStrands(state, set, step, 0, strands);
+    return;
   }
+  std::vector<std::thread> workers;
+  std::vector<uint32_t> resets(threads, 0);
+  for (uint32_t t = 0; t < threads; ++t)
+    workers.emplace_back([&, t] { resets[t] = stepStrands(state, set, step, strands * t / threads, strands * (t + 1) / threads); });
+  for (std::thread& worker : workers) worker.join();
+  for (uint32_t count : resets) state.resets += count;
 }
 
 } // namespace hair

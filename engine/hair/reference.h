@@ -21,7 +21,8 @@ struct ReferenceState {
 
 ReferenceState referenceInitialState(const StrandSet& set);
 // One substep; `colliders` (head space) move with the step's head transform, as on the GPU.
+// `threads` > 1 splits the strands over that many threads (the CPU baseline of `strands bench`).
 void referenceStep(ReferenceState& state, const StrandSet& set, const StepInput& step,
-                   const std::vector<SphereCollider>& colliders);
+                   const std::vector<SphereCollider>& colliders, uint32_t threads = 1);
 
 } // namespace hair

@@ -85,6 +85,8 @@ const std::vector<Flag>& flags() {
        [](Options& o, const std::string& v) { o.out = v; return std::string(); }},
       {"--diagnostics", "view bench", nullptr, "report stretch, penetration and energy, computed on the GPU",
        [](Options& o, const std::string&) { o.diagnostics = true; return std::string(); }},
+      {"--cpu-baseline", "bench", nullptr, "also time the same step on the CPU, on one thread and on all",
+       [](Options& o, const std::string&) { o.cpuBaseline = true; return std::string(); }},
       {"--quick", "study", nullptr, "a small grid (3 knob values, 5 scenes, 30 frames) for CI",
        [](Options& o, const std::string&) { o.quick = true; return std::string(); }},
       {"--json", "bench", "FILE", "also write the results as JSON",

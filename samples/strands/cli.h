@@ -18,6 +18,7 @@ struct Options {
   std::string out = "out/strands.png"; // render; study: the folder (default out/study)
   bool quick = false;   // study
   bool diagnostics = false; // view and bench: stretch, penetration and energy from the GPU
+  bool cpuBaseline = false; // bench: time the same step on the CPU too
   std::string json;     // bench
 };
 

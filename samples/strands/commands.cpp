@@ -4,11 +4,15 @@
 #include "app.h"
 #include "stats.h"
 
+#include "hair/reference.h"
+
 #include "vk/image_file.h"
 
 #include <nlohmann/json.hpp>
 
+#include <chrono>
 #include <cmath>
+#include <thread>
 #include <cstdio>
 
 namespace app {
@@ -52,6 +56,30 @@ void printSceneLine(const App& app) {
               app.assets.strands.strandCount(), app.assets.strands.particleCount(), scene.solver.substeps,
               1e3 * scene.solver.frameSeconds / scene.solver.substeps, scene.width, scene.height,
               unsigned(app.renderer.target.samples));
+}
+
+// The CPU baseline: the same step (the double-precision reference, the very algorithm of the
+// shader) on `threads` threads, timed on the host over `frames` frames of the scene.
+nlohmann::json cpuBaseline(const App& app, uint32_t frames, double gpuMedianMs) {
+  uint32_t all = std::max(1u, std::thread::hardware_concurrency());
+  nlohmann::json result = {{"precision", "double"}, {"frames", frames}, {"threads", all}};
+  for (uint32_t threads : {1u, all}) {
+    hair::ReferenceState state = hair::referenceInitialState(app.assets.strands);
+    std::vector<double> ms;
+    for (uint32_t frame = 0; frame < frames; ++frame) {
+      auto start = std::chrono::steady_clock::now();
+      for (const hair::StepInput& step : hair::frameSteps(app.scene, frame))
+        hair::referenceStep(state, app.assets.strands, step, app.scene.colliders, threads);
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    }
+    result[threads == 1 ? "one_thread_ms" : "all_threads_ms"] = median(ms);
+  }
+  std::printf("cpu baseline (double, same step): %.3f ms on 1 thread, %.3f ms on %u; the GPU simulation is %.2fx the "
+              "single thread\n",
+              result["one_thread_ms"].get<double>(), result["all_threads_ms"].get<double>(), all,
+              result["one_thread_ms"].get<double>() / gpuMedianMs);
+  result["gpu_speedup_over_one_thread"] = result["one_thread_ms"].get<double>() / gpuMedianMs;
+  return result;
 }
 
 // Over every frame's diagnostics: the worst stretch, penetration and speed, the resets, and the
@@ -160,6 +188,8 @@ int runBench(const Options& options) {
     std::printf("%-12s %10.3f %10.3f\n", name, median(values), quantile(values, 0.95));
   }
   if (options.diagnostics) result["diagnostics"] = diagnosticsJson(app.times);
+  if (options.cpuBaseline && app.plan.simulate)
+    result["cpu_baseline"] = cpuBaseline(app, std::min(frames, 10u), result["passes"]["simulation"]["median_ms"]);
   destroyApp(app);
   if (int status = validationStatus(options, "bench"); status != kExitOk) return status;
   if (!options.json.empty()) {
