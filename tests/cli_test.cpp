@@ -106,6 +106,32 @@ TEST(Cli, BenchTimesTheCpuBaseline) {
   EXPECT_GT(cpu["gpu_speedup_over_one_thread"].get<double>(), 0.0);
 }
 
+// The sweep's JSON is an interface for scripts: its keys are checked, and its numbers are sane.
+TEST(Cli, BenchSweepWritesTheStableJson) {
+  std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/sweep.json";
+  CommandResult result = runStrands("bench --sweep --quick --validate --frames 3 --json '" + path + "'");
+  ASSERT_EQ(result.status, 0) << result.output;
+  std::ifstream file(path);
+  nlohmann::json sweep = nlohmann::json::parse(file);
+  EXPECT_FALSE(sweep["device"].get<std::string>().empty());
+  EXPECT_FALSE(sweep["driver"].get<std::string>().empty());
+  EXPECT_GT(sweep["bandwidth_probe_bytes_per_second"].get<double>(), 1e8);
+  ASSERT_EQ(sweep["simulation"].size(), 4u);
+  for (const auto& row : sweep["simulation"]) {
+    for (const char* key : {"strands", "particles_per_strand", "median_ms", "p95_ms", "particles_per_second",
+                            "bandwidth_fraction", "cpu_1thread_ms", "cpu_all_threads_ms"})
+      ASSERT_TRUE(row.contains(key)) << key;
+    EXPECT_EQ(row["particles"], row["strands"].get<int>() * row["particles_per_strand"].get<int>());
+    EXPECT_GE(row["p95_ms"].get<double>(), row["median_ms"].get<double>());
+    EXPECT_GT(row["bandwidth_fraction"].get<double>(), 0.0);
+    EXPECT_GT(row["cpu_1thread_ms"].get<double>(), 0.0);
+  }
+  ASSERT_EQ(sweep["rendering"].size(), 4u);
+  for (const auto& row : sweep["rendering"])
+    for (const char* key : {"strands", "width", "height", "median_ms", "p95_ms", "particles_per_second", "bandwidth_fraction"})
+      EXPECT_TRUE(row.contains(key)) << key;
+}
+
 TEST(Cli, ViewPresentsFramesInARealWindowWithoutValidationMessages) {
   CommandResult result = runStrandsUnderXvfb("view --validate --diagnostics --frames 12 --strands 400 --width 320 --height 240");
   if (result.status == -1) GTEST_SKIP() << "xvfb-run is not installed (third_party/install-deps.sh installs it)";

@@ -2,6 +2,7 @@
 #include "cli.h"
 #include "commands.h"
 #include "study.h"
+#include "sweep.h"
 
 #include <cstdio>
 
@@ -14,7 +15,7 @@ int main(int argc, char** argv) {
   case app::Parse::Run: break;
   }
   if (options.command == "render") return app::runRender(options);
-  if (options.command == "bench") return app::runBench(options);
+  if (options.command == "bench") return options.sweep ? app::runSweep(options) : app::runBench(options);
   if (options.command == "plan") return app::runPlan(options);
   if (options.command == "study") return app::runStudy(options);
   return app::runView(options);

@@ -1,0 +1,187 @@
+// The sweep: one App per row, timed the way `strands bench` times a scene.
+#include "sweep.h"
+
+#include "app.h"
+#include "commands.h"
+#include "plot.h"
+#include "stats.h"
+
+#include "hair/reference.h"
+#include "vk/check.h"
+#include "vk/resources.h"
+
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <cstdio>
+#include <thread>
+
+namespace app {
+namespace {
+
+// Device bandwidth: a 256 MiB buffer-to-buffer copy, timed with timestamps (read plus write).
+double probeBandwidthBytesPerSecond(const vk::Context& context) {
+  const VkDeviceSize size = 256ull << 20;
+  vk::Buffer source = vk::createDeviceBuffer(context, size, 0), target = vk::createDeviceBuffer(context, size, 0);
+  vk::TimestampPool pool = vk::createTimestampPool(context, 2);
+  std::vector<double> seconds;
+  for (int repeat = 0; repeat < 5; ++repeat) {
+    VkCommandBuffer cmd = vk::beginOneTimeCommands(context);
+    vk::resetTimestamps(cmd, pool);
+    vk::writeTimestamp(cmd, pool, 0, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT);
+    VkBufferCopy region = {0, 0, size};
+    vkCmdCopyBuffer(cmd, source.buffer, target.buffer, 1, &region);
+    vk::writeTimestamp(cmd, pool, 1, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT);
+    vk::endOneTimeCommands(context, cmd);
+    std::vector<double> ms = vk::readTimestampsMs(context, pool, 2);
+    seconds.push_back((ms[1] - ms[0]) * 1e-3);
+  }
+  vk::destroyTimestampPool(context, pool);
+  vk::destroyBuffer(context, source);
+  vk::destroyBuffer(context, target);
+  return 2.0 * double(size) / median(seconds);
+}
+
+// Bytes one DFTL frame moves, counting each access of the shader once (no cache reuse): per
+// particle and substep, position and velocity read and written, the rest length read, and the
+// finiteness guard's second read of both (100 B); per frame, the tangent pass (32 B); per strand
+// and substep, its descriptor (48 B).
+double simulationBytesPerFrame(const App& app) {
+  double particles = app.assets.strands.particleCount(), strands = app.assets.strands.strandCount();
+  double substeps = app.plan.substeps;
+  return particles * (substeps * 100.0 + 32.0) + strands * substeps * 48.0;
+}
+
+std::vector<double> passTimes(const App& app, double FrameTimes::*field, size_t skip) {
+  std::vector<double> values;
+  for (size_t i = skip; i < app.times.size(); ++i)
+    if (app.times[i].*field >= 0.0) values.push_back(app.times[i].*field);
+  return values;
+}
+
+double cpuStepMs(const App& app, uint32_t threads, uint32_t frames) {
+  hair::ReferenceState state = hair::referenceInitialState(app.assets.strands);
+  std::vector<double> ms;
+  for (uint32_t frame = 0; frame < frames; ++frame) {
+    auto start = std::chrono::steady_clock::now();
+    for (const hair::StepInput& step : hair::frameSteps(app.scene, frame))
+      hair::referenceStep(state, app.assets.strands, step, app.scene.colliders, threads);
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  }
+  return median(ms);
+}
+
+struct Row {
+  nlohmann::json json;
+  bool ok = false;
+};
+
+Row runRow(const Options& options, hair::Scene scene, bool render, double bandwidth) {
+  Row row;
+  App app;
+  AppOptions appOptions;
+  appOptions.context = options.context;
+  appOptions.scene = scene;
+  std::string error;
+  if (createApp(app, appOptions, error) != Created::Ok) {
+    std::printf("  skipped: %s\n", error.c_str());
+    destroyApp(app);
+    return row;
+  }
+  const uint32_t warmup = 3, frames = options.frames ? options.frames : 12;
+  for (uint32_t i = 0; i < warmup + frames; ++i) {
+    FrameRequest request;
+    request.render = render;
+    submitFrame(app, nextFrame(app), request);
+  }
+  finishFrames(app);
+  std::vector<double> ms = passTimes(app, render ? &FrameTimes::renderingMs : &FrameTimes::simulationMs, warmup);
+  double seconds = median(ms) * 1e-3;
+  uint32_t particles = app.assets.strands.particleCount();
+  row.json = {{"strands", app.assets.strands.strandCount()}, {"particles", particles},
+              {"median_ms", median(ms)}, {"p95_ms", quantile(ms, 0.95)}, {"frames", ms.size()}};
+  if (render) {
+    uint64_t pixels = uint64_t(scene.width) * scene.height;
+    double targetBytes = double(pixels) * 4.0 * (2.0 * app.plan.samples + 1.0); // colour + depth samples, resolve
+    row.json.update({{"width", scene.width}, {"height", scene.height}, {"msaa_samples", app.plan.samples},
+                     {"particles_per_second", particles / seconds},
+                     {"bytes_per_second", targetBytes / seconds},
+                     {"bandwidth_fraction", targetBytes / seconds / bandwidth}});
+  } else {
+    double bytes = simulationBytesPerFrame(app);
+    uint32_t cpuFrames = 3, all = std::max(1u, std::thread::hardware_concurrency());
+    row.json.update({{"particles_per_strand", scene.strands.particlesPerStrand}, {"substeps", app.plan.substeps},
+                     {"particles_per_second", double(particles) * app.plan.substeps / seconds},
+                     {"bytes_per_frame", bytes}, {"bytes_per_second", bytes / seconds},
+                     {"bandwidth_fraction", bytes / seconds / bandwidth},
+                     {"cpu_1thread_ms", cpuStepMs(app, 1, cpuFrames)},
+                     {"cpu_all_threads_ms", cpuStepMs(app, all, cpuFrames)}, {"cpu_threads", all}});
+  }
+  destroyApp(app);
+  row.ok = true;
+  return row;
+}
+
+} // namespace
+
+int runSweep(const Options& options) {
+  vk::Context context;
+  std::string error;
+  if (!vk::createInstance(context, options.context, error) || !vk::createDevice(context, options.context, VK_NULL_HANDLE, error)) {
+    std::fprintf(stderr, "strands bench: %s\n", error.c_str());
+    vk::destroyContext(context);
+    return options.context.deviceIndex >= 0 ? kExitUsage : kExitFailure;
+  }
+  double bandwidth = probeBandwidthBytesPerSecond(context);
+  nlohmann::json result = {{"device", context.deviceName}, {"driver", context.driverName},
+                           {"bandwidth_probe_bytes_per_second", bandwidth},
+                           {"simulation", nlohmann::json::array()}, {"rendering", nlohmann::json::array()}};
+  std::printf("device: %s (%s)\nbandwidth probe (256 MiB copy): %.2f GB/s\n", context.deviceName.c_str(),
+              context.driverName.c_str(), bandwidth * 1e-9);
+  vk::destroyContext(context);
+
+  std::vector<uint32_t> strandCounts = options.quick ? std::vector<uint32_t>{1000, 10000}
+                                                     : std::vector<uint32_t>{1000, 10000, 50000, 100000};
+  std::vector<uint32_t> perStrand = options.quick ? std::vector<uint32_t>{16, 32} : std::vector<uint32_t>{16, 32, 64};
+  std::printf("%-10s %-10s %10s %10s %12s %10s %10s %10s\n", "strands", "particles", "median ms", "p95 ms",
+              "Mparticle/s", "bandwidth", "cpu 1t ms", "cpu all ms");
+  for (uint32_t count : strandCounts)
+    for (uint32_t particles : perStrand) {
+      hair::Scene scene = options.scene;
+      scene.strands.count = count;
+      scene.strands.particlesPerStrand = particles;
+      scene.width = scene.height = 64;
+      Row row = runRow(options, scene, false, bandwidth);
+      if (!row.ok) continue;
+      const nlohmann::json& r = row.json;
+      std::printf("%-10u %-10u %10.3f %10.3f %12.1f %9.1f%% %10.3f %10.3f\n", count, particles, r["median_ms"].get<double>(),
+                  r["p95_ms"].get<double>(), r["particles_per_second"].get<double>() * 1e-6,
+                  100.0 * r["bandwidth_fraction"].get<double>(), r["cpu_1thread_ms"].get<double>(),
+                  r["cpu_all_threads_ms"].get<double>());
+      result["simulation"].push_back(r);
+    }
+  std::vector<std::pair<uint32_t, uint32_t>> sizes = {{640, 360}, {1280, 720}};
+  for (uint32_t count : std::vector<uint32_t>{1000, 10000})
+    for (auto [width, height] : sizes) {
+      hair::Scene scene = options.scene;
+      scene.strands.count = count;
+      scene.width = width;
+      scene.height = height;
+      Row row = runRow(options, scene, true, bandwidth);
+      if (!row.ok) continue;
+      std::printf("rendering %u strands at %ux%u: %.3f ms median, %.3f p95\n", count, width, height,
+                  row.json["median_ms"].get<double>(), row.json["p95_ms"].get<double>());
+      result["rendering"].push_back(row.json);
+    }
+  if (int status = validationStatus(options, "bench"); status != kExitOk) return status;
+  if (!options.json.empty()) {
+    if (!writeFileAtomic(options.json, result.dump(2) + "\n", error)) {
+      std::fprintf(stderr, "strands bench: %s\n", error.c_str());
+      return kExitFailure;
+    }
+    std::printf("wrote %s\n", options.json.c_str());
+  }
+  return kExitOk;
+}
+
+} // namespace app
