@@ -1,10 +1,14 @@
 // Application set-up and the frame loop.
 #include "app.h"
 
+#include "stats.h"
+
+#include "hair/reference.h"
 #include "vk/check.h"
 #include "vk/resources.h"
 
 #include <algorithm>
+#include <chrono>
 
 namespace app {
 namespace {
@@ -255,6 +259,18 @@ vk::Rgba8Image renderOffscreen(App& app, uint32_t frames) {
   }
   finishFrames(app);
   return vk::downloadImage(app.context, app.renderer.target.resolved);
+}
+
+double cpuStepMs(const App& app, uint32_t threads, uint32_t frames) {
+  hair::ReferenceState state = hair::referenceInitialState(app.assets.strands);
+  std::vector<double> ms;
+  for (uint32_t frame = 0; frame < frames; ++frame) {
+    auto start = std::chrono::steady_clock::now();
+    for (const hair::StepInput& step : hair::frameSteps(app.scene, frame))
+      hair::referenceStep(state, app.assets.strands, step, app.scene.colliders, threads);
+    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  }
+  return median(ms);
 }
 
 hair::View sceneView(const App& app, const hair::Camera& camera) {

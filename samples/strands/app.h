@@ -105,6 +105,10 @@ void resetApp(App& app);
 // compiles at first use), the second is the image and its timing.
 vk::Rgba8Image renderOffscreen(App& app, uint32_t frames);
 
+// The CPU baseline: the median host milliseconds per frame of the same step (the double
+// reference, the shader's own algorithm) on `threads` threads, over `frames` frames from rest.
+double cpuStepMs(const App& app, uint32_t threads, uint32_t frames);
+
 // The camera view of the scene at the app's current time.
 hair::View sceneView(const App& app, const hair::Camera& camera);
 

@@ -4,13 +4,11 @@
 #include "app.h"
 #include "stats.h"
 
-#include "hair/reference.h"
 
 #include "vk/image_file.h"
 
 #include <nlohmann/json.hpp>
 
-#include <chrono>
 #include <cmath>
 #include <thread>
 #include <cstdio>
@@ -63,17 +61,7 @@ void printSceneLine(const App& app) {
 nlohmann::json cpuBaseline(const App& app, uint32_t frames, double gpuMedianMs) {
   uint32_t all = std::max(1u, std::thread::hardware_concurrency());
   nlohmann::json result = {{"precision", "double"}, {"frames", frames}, {"threads", all}};
-  for (uint32_t threads : {1u, all}) {
-    hair::ReferenceState state = hair::referenceInitialState(app.assets.strands);
-    std::vector<double> ms;
-    for (uint32_t frame = 0; frame < frames; ++frame) {
-      auto start = std::chrono::steady_clock::now();
-      for (const hair::StepInput& step : hair::frameSteps(app.scene, frame))
-        hair::referenceStep(state, app.assets.strands, step, app.scene.colliders, threads);
-      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
-    }
-    result[threads == 1 ? "one_thread_ms" : "all_threads_ms"] = median(ms);
-  }
+  for (uint32_t threads : {1u, all}) result[threads == 1 ? "one_thread_ms" : "all_threads_ms"] = cpuStepMs(app, threads, frames);
   std::printf("cpu baseline (double, same step): %.3f ms on 1 thread, %.3f ms on %u; the GPU simulation is %.2fx the "
               "single thread\n",
               result["one_thread_ms"].get<double>(), result["all_threads_ms"].get<double>(), all,

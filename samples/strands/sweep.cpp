@@ -6,13 +6,11 @@
 #include "plot.h"
 #include "stats.h"
 
-#include "hair/reference.h"
 #include "vk/check.h"
 #include "vk/resources.h"
 
 #include <nlohmann/json.hpp>
 
-#include <chrono>
 #include <cstdio>
 #include <thread>
 
@@ -57,18 +55,6 @@ std::vector<double> passTimes(const App& app, double FrameTimes::*field, size_t 
   for (size_t i = skip; i < app.times.size(); ++i)
     if (app.times[i].*field >= 0.0) values.push_back(app.times[i].*field);
   return values;
-}
-
-double cpuStepMs(const App& app, uint32_t threads, uint32_t frames) {
-  hair::ReferenceState state = hair::referenceInitialState(app.assets.strands);
-  std::vector<double> ms;
-  for (uint32_t frame = 0; frame < frames; ++frame) {
-    auto start = std::chrono::steady_clock::now();
-    for (const hair::StepInput& step : hair::frameSteps(app.scene, frame))
-      hair::referenceStep(state, app.assets.strands, step, app.scene.colliders, threads);
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
-  }
-  return median(ms);
 }
 
 struct Row {
