@@ -130,6 +130,20 @@ TEST(FramePlan, DefaultSceneHasCollisionTheHeadSphereAndBothLobes) {
   EXPECT_EQ(plan.pipeline("strands")->constants, (std::vector<std::pair<std::string, uint32_t>>{{"secondary_lobe", 1}}));
 }
 
+// Memory per particle, from the plan: DFTL needs positions, tangents, velocities (16 B each), the
+// rest pose (16), the rest length (4) and the render attributes (8): 76 B; PBD adds the previous
+// positions (16), Jacobi its scratch (16).
+TEST(FramePlan, ReportsTheMemoryPerParticle) {
+  hair::Scene scene = hair::defaultScene();
+  EXPECT_EQ(hair::planToJson(planFor(scene))["bytes_per_particle"], 76.0);
+  scene.solver.method = hair::SolverMethod::PbdGaussSeidel;
+  EXPECT_EQ(hair::planToJson(planFor(scene))["bytes_per_particle"], 92.0);
+  scene.solver.method = hair::SolverMethod::PbdJacobi;
+  EXPECT_EQ(hair::planToJson(planFor(scene))["bytes_per_particle"], 108.0);
+  scene.solver.simulate = false; // static: positions, tangents and attributes only
+  EXPECT_EQ(hair::planToJson(planFor(scene))["bytes_per_particle"], 40.0);
+}
+
 TEST(FramePlan, NoColliderMeansNoCollisionCodeAndNoColliderBuffer) {
   hair::Scene scene = hair::defaultScene();
   scene.colliders.clear();

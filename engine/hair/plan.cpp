@@ -27,14 +27,14 @@ bool sceneMoves(const Scene& scene, const StrandSet& strands) {
 
 void planSimulation(FramePlan& plan) {
   uint64_t particles = plan.particleCount;
-  plan.buffers.push_back({"velocities", particles * sizeof(glm::vec4)});
+  plan.buffers.push_back({"velocities", particles * sizeof(glm::vec4), true});
   plan.buffers.push_back({"strands", uint64_t(plan.strandCount) * sizeof(gpu::Strand)});
-  plan.buffers.push_back({"rest_lengths", particles * sizeof(float)});
-  plan.buffers.push_back({"rest_pose", particles * sizeof(glm::vec4)});
+  plan.buffers.push_back({"rest_lengths", particles * sizeof(float), true});
+  plan.buffers.push_back({"rest_pose", particles * sizeof(glm::vec4), true});
   bool pbd = isPbdFamily(plan.solver);
-  if (pbd) plan.buffers.push_back({"previous", particles * sizeof(glm::vec4)});
+  if (pbd) plan.buffers.push_back({"previous", particles * sizeof(glm::vec4), true});
   bool scratch = plan.solver == SolverMethod::PbdJacobi || (plan.solver == SolverMethod::Xpbd && plan.iterations > 1);
-  if (scratch) plan.buffers.push_back({"scratch", particles * sizeof(glm::vec4)});
+  if (scratch) plan.buffers.push_back({"scratch", particles * sizeof(glm::vec4), true});
   if (plan.colliderCount > 0) plan.buffers.push_back({"colliders", uint64_t(plan.colliderCount) * sizeof(glm::vec4)});
   if (plan.diagnostics) plan.buffers.push_back({"stats", uint64_t(plan.strandCount) * sizeof(gpu::StrandStats)});
   std::vector<std::pair<std::string, uint32_t>> constants = {{"local_size", gpu::kSimulateLocalSize},
@@ -66,7 +66,7 @@ void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
     plan.pipelines.push_back({"strands", shaders, {{"secondary_lobe", plan.secondaryLobe ? 1u : 0u}}});
     pass.pipelines.push_back("strands");
     plan.buffers.push_back({"segment_indices", uint64_t(plan.segmentCount) * 2 * sizeof(uint32_t)});
-    plan.buffers.push_back({"attributes", uint64_t(plan.particleCount) * sizeof(gpu::ParticleAttributes)});
+    plan.buffers.push_back({"attributes", uint64_t(plan.particleCount) * sizeof(gpu::ParticleAttributes), true});
     uint64_t texture = uint64_t(kTextureSize) * kTextureSize * 4;
     plan.images.push_back({"strand_texture", texture});
     plan.images.push_back({"base_texture", texture});
@@ -126,8 +126,8 @@ FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& hea
   plan.samples = samples;
 
   uint64_t particles = plan.particleCount;
-  plan.buffers.push_back({"positions", particles * sizeof(glm::vec4)});
-  plan.buffers.push_back({"tangents", particles * sizeof(glm::vec4)});
+  plan.buffers.push_back({"positions", particles * sizeof(glm::vec4), true});
+  plan.buffers.push_back({"tangents", particles * sizeof(glm::vec4), true});
   if (plan.simulate) planSimulation(plan);
   planRendering(scene, plan, samples);
   for (BufferPlan& buffer : plan.buffers)
@@ -170,6 +170,13 @@ nlohmann::json planToJson(const FramePlan& plan) {
     total += image.bytes;
   }
   json["total_bytes"] = total;
+  // Memory per particle (the buffers sized by the particle count) and per strand (the rest:
+  // strand descriptors, segment indices, uniforms); images belong to the frame, not the hair.
+  uint64_t perParticle = 0, perStrandOrFixed = 0;
+  for (const BufferPlan& buffer : plan.buffers) (buffer.perParticle ? perParticle : perStrandOrFixed) += buffer.bytes;
+  json["bytes_per_particle"] = plan.particleCount ? double(perParticle) / plan.particleCount : 0.0;
+  json["bytes_per_strand_besides_particles"] =
+      plan.strandCount ? double(perStrandOrFixed) / plan.strandCount : 0.0;
   return json;
 }
 

@@ -21,6 +21,7 @@ namespace hair {
 struct BufferPlan {
   std::string name;
   uint64_t bytes = 0;
+  bool perParticle = false; // sized by the particle count (for the memory report)
 };
 
 struct PipelinePlan {

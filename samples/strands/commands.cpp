@@ -175,6 +175,9 @@ int runBench(const Options& options) {
                               {"frames", values.size()}};
     std::printf("%-12s %10.3f %10.3f\n", name, median(values), quantile(values, 0.95));
   }
+  nlohmann::json plan = hair::planToJson(app.plan);
+  result["memory"] = {{"total_bytes", plan["total_bytes"]}, {"bytes_per_particle", plan["bytes_per_particle"]},
+                      {"bytes_per_strand_besides_particles", plan["bytes_per_strand_besides_particles"]}};
   if (options.diagnostics) result["diagnostics"] = diagnosticsJson(app.times);
   if (options.cpuBaseline && app.plan.simulate)
     result["cpu_baseline"] = cpuBaseline(app, std::min(frames, 10u), result["passes"]["simulation"]["median_ms"]);
