@@ -126,6 +126,11 @@ TEST(Cli, BenchSweepWritesTheStableJson) {
     EXPECT_GT(row["bandwidth_fraction"].get<double>(), 0.0);
     EXPECT_GT(row["cpu_1thread_ms"].get<double>(), 0.0);
   }
+  std::string stem = path.substr(0, path.size() - 5);
+  EXPECT_TRUE(std::ifstream(stem + ".md").good());
+  vk::Rgba8Image plot;
+  std::string error;
+  EXPECT_TRUE(vk::readPng(stem + "_simulation.png", plot, error)) << error;
   ASSERT_EQ(sweep["rendering"].size(), 4u);
   for (const auto& row : sweep["rendering"])
     for (const char* key : {"strands", "width", "height", "median_ms", "p95_ms", "particles_per_second", "bandwidth_fraction"})

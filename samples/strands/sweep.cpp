@@ -12,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <map>
 #include <thread>
 
 namespace app {
@@ -108,6 +109,56 @@ Row runRow(const Options& options, hair::Scene scene, bool render, double bandwi
   return row;
 }
 
+std::string markdownOf(const nlohmann::json& sweep) {
+  char line[256];
+  std::string md = "# strands bench --sweep\n\n" + sweep["device"].get<std::string>() + " (" +
+                   sweep["driver"].get<std::string>() + ")\n\n";
+  std::snprintf(line, sizeof(line), "Bandwidth probe (256 MiB copy): %.2f GB/s.\n\n## Simulation\n\n",
+                sweep["bandwidth_probe_bytes_per_second"].get<double>() * 1e-9);
+  md += line;
+  md += "| strands | particles/strand | median ms | p95 ms | particle updates/s | bandwidth | CPU 1 thread ms | CPU all ms |\n";
+  md += "|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : sweep["simulation"]) {
+    std::snprintf(line, sizeof(line), "| %d | %d | %.3f | %.3f | %.3g | %.1f%% | %.3f | %.3f |\n", r["strands"].get<int>(),
+                  r["particles_per_strand"].get<int>(), r["median_ms"].get<double>(), r["p95_ms"].get<double>(),
+                  r["particles_per_second"].get<double>(), 100.0 * r["bandwidth_fraction"].get<double>(),
+                  r["cpu_1thread_ms"].get<double>(), r["cpu_all_threads_ms"].get<double>());
+    md += line;
+  }
+  md += "\n## Rendering\n\n| strands | width | height | MSAA | median ms | p95 ms |\n|---|---|---|---|---|---|\n";
+  for (const auto& r : sweep["rendering"]) {
+    std::snprintf(line, sizeof(line), "| %d | %d | %d | %d | %.3f | %.3f |\n", r["strands"].get<int>(), r["width"].get<int>(),
+                  r["height"].get<int>(), r["msaa_samples"].get<int>(), r["median_ms"].get<double>(), r["p95_ms"].get<double>());
+    md += line;
+  }
+  return md;
+}
+
+// GPU ms against particles, one curve per particles-per-strand (scaling), with the CPU baseline.
+LogLogPlot scalingPlot(const nlohmann::json& sweep) {
+  LogLogPlot plot;
+  plot.title = "simulation: GPU ms per frame against particles";
+  plot.xLabel = "particles";
+  plot.yLabel = "ms per frame (median)";
+  plot.caption = {sweep["device"].get<std::string>() + " (" + sweep["driver"].get<std::string>() + ")",
+                  "DFTL, default scene settings; CPU: the same step in double on one thread"};
+  std::map<int, PlotSeries> gpu, cpu;
+  for (const auto& r : sweep["simulation"]) {
+    int perStrand = r["particles_per_strand"].get<int>();
+    PlotSeries& g = gpu[perStrand];
+    g.name = "GPU, " + std::to_string(perStrand) + " per strand";
+    g.x.push_back(r["particles"].get<double>());
+    g.y.push_back(r["median_ms"].get<double>());
+    PlotSeries& c = cpu[perStrand];
+    c.name = "CPU 1 thread, " + std::to_string(perStrand) + " per strand";
+    c.x.push_back(r["particles"].get<double>());
+    c.y.push_back(r["cpu_1thread_ms"].get<double>());
+  }
+  for (auto& [perStrand, series] : gpu) plot.series.push_back(series);
+  for (auto& [perStrand, series] : cpu) plot.series.push_back(series);
+  return plot;
+}
+
 } // namespace
 
 int runSweep(const Options& options) {
@@ -165,7 +216,15 @@ int runSweep(const Options& options) {
       std::fprintf(stderr, "strands bench: %s\n", error.c_str());
       return kExitFailure;
     }
-    std::printf("wrote %s\n", options.json.c_str());
+    std::string stem = options.json.size() > 5 && options.json.substr(options.json.size() - 5) == ".json"
+                           ? options.json.substr(0, options.json.size() - 5)
+                           : options.json;
+    if (!writeFileAtomic(stem + ".md", markdownOf(result), error) ||
+        !writeLogLogPlot(stem + "_simulation.png", scalingPlot(result), error)) {
+      std::fprintf(stderr, "strands bench: %s\n", error.c_str());
+      return kExitFailure;
+    }
+    std::printf("wrote %s, %s.md and %s_simulation.png\n", options.json.c_str(), stem.c_str(), stem.c_str());
   }
   return kExitOk;
 }
