@@ -70,8 +70,9 @@ Row runRow(const Options& options, hair::Scene scene, bool render, double bandwi
   appOptions.context = options.context;
   appOptions.scene = scene;
   std::string error;
-  if (createApp(app, appOptions, error) != Created::Ok) {
-    std::printf("  skipped: %s\n", error.c_str());
+  if (createApp(app, appOptions, error) != Created::Ok) { // e.g. more than the device's memory
+    std::printf("%u strands x %u particles skipped: %s\n", scene.strands.count, scene.strands.particlesPerStrand,
+                error.c_str());
     destroyApp(app);
     return row;
   }
@@ -178,7 +179,7 @@ int runSweep(const Options& options) {
   vk::destroyContext(context);
 
   std::vector<uint32_t> strandCounts = options.quick ? std::vector<uint32_t>{1000, 10000}
-                                                     : std::vector<uint32_t>{1000, 10000, 50000, 100000};
+                                                     : std::vector<uint32_t>{1000, 10000, 50000, 100000, 200000, 500000, 1000000};
   std::vector<uint32_t> perStrand = options.quick ? std::vector<uint32_t>{16, 32} : std::vector<uint32_t>{16, 32, 64};
   std::printf("%-10s %-10s %10s %10s %12s %10s %10s %10s\n", "strands", "particles", "median ms", "p95 ms",
               "Mparticle/s", "bandwidth", "cpu 1t ms", "cpu all ms");
