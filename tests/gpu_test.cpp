@@ -8,14 +8,6 @@ namespace {
 
 using namespace test;
 
-hair::StrandSet smallDefaultSet(hair::Scene& scene, uint32_t strands) {
-  scene.strands.count = strands;
-  return hair::growSphereCap(scene.strands, scene.head.radiusMeters, hair::headTransform(scene, 0.0));
-}
-
-hair::Simulation simulationFor(const vk::Context& context, const hair::Scene& scene, const hair::StrandSet& set) {
-  return hair::createSimulation(context, hair::makePlan(scene, set, hair::Mesh{}, 1), set, scene.colliders);
-}
 
 // Frame by frame, in the default scene (swinging head, collisions, 4 substeps), for every solver:
 // the CPU reference starts each frame from the GPU's state and steps it in double; the GPU's float
@@ -43,7 +35,7 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
     scene.solver.bending = solver.bending;
     scene.solver.relaxation = solver.method == hair::SolverMethod::PbdJacobi ? 1.5 : 1.0;
     scene.solver.dampingPerSecond = 1.5; // the explicit damping is mirrored too
-    hair::StrandSet set = smallDefaultSet(scene, 128);
+    hair::StrandSet set = capSet(scene, 128);
     hair::Simulation simulation = simulationFor(context, scene, set);
     double worstPosition = 0.0, worstTangent = 0.0;
     for (uint64_t frame = 0; frame < 40; ++frame) {
@@ -75,7 +67,7 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
 // particle is within 1e-4.
 TEST_F(GpuTest, TrajectoriesMatchTheDoublePrecisionReference) {
   hair::Scene scene = hair::defaultScene();
-  hair::StrandSet set = smallDefaultSet(scene, 256);
+  hair::StrandSet set = capSet(scene, 256);
   hair::Simulation simulation = simulationFor(context, scene, set);
   hair::ReferenceState reference = hair::referenceInitialState(set);
   auto errors = [&] {
@@ -107,7 +99,7 @@ TEST_F(GpuTest, SegmentLengthsArePreservedEveryStep) {
   hair::Scene scene = hair::defaultScene();
   scene.solver.frameSeconds = 1.0 / 240.0;
   scene.solver.substeps = 1;
-  hair::StrandSet set = smallDefaultSet(scene, 256);
+  hair::StrandSet set = capSet(scene, 256);
   hair::Simulation simulation = simulationFor(context, scene, set);
   double worst = 0.0;
   for (uint64_t frame = 0; frame < 240; ++frame) {
@@ -141,7 +133,7 @@ TEST_F(GpuTest, OneSegmentStrandSwingsWithThePendulumPeriod) {
 // Roots follow the head transform exactly (they are kinematic).
 TEST_F(GpuTest, RootsFollowTheHead) {
   hair::Scene scene = hair::defaultScene();
-  hair::StrandSet set = smallDefaultSet(scene, 64);
+  hair::StrandSet set = capSet(scene, 64);
   hair::Simulation simulation = simulationFor(context, scene, set);
   for (uint64_t frame = 0; frame < 30; ++frame) stepOnGpu(context, simulation, hair::frameSteps(scene, frame));
   std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
@@ -164,7 +156,7 @@ using namespace test;
 // On the GPU too, no free particle ends a frame inside the head's collider sphere.
 TEST_F(GpuTest, NoParticleEndsInsideTheCollider) {
   hair::Scene scene = hair::defaultScene();
-  hair::StrandSet set = smallDefaultSet(scene, 256);
+  hair::StrandSet set = capSet(scene, 256);
   hair::Simulation simulation = simulationFor(context, scene, set);
   double deepest = 0.0;
   for (uint64_t frame = 0; frame < 60; ++frame) {

@@ -38,8 +38,7 @@ TEST(Reference, OneSegmentStrandSwingsWithThePendulumPeriod) {
 // Follow-the-leader keeps every segment at its rest length by construction, collisions included.
 TEST(Reference, SegmentLengthsArePreservedToDoubleRounding) {
   hair::Scene scene = hair::defaultScene();
-  scene.strands.count = 64;
-  hair::StrandSet set = hair::growSphereCap(scene.strands, scene.head.radiusMeters, hair::headTransform(scene, 0.0));
+  hair::StrandSet set = capSet(scene, 64);
   hair::ReferenceState state = hair::referenceInitialState(set);
   double worst = 0.0;
   for (uint64_t frame = 0; frame < 120; ++frame)
@@ -53,8 +52,7 @@ TEST(Reference, SegmentLengthsArePreservedToDoubleRounding) {
 // No free particle ends a step inside the collider (the projection inside the sweep).
 TEST(Reference, NoParticleEndsInsideTheHeadSphere) {
   hair::Scene scene = hair::defaultScene();
-  scene.strands.count = 128;
-  hair::StrandSet set = hair::growSphereCap(scene.strands, scene.head.radiusMeters, hair::headTransform(scene, 0.0));
+  hair::StrandSet set = capSet(scene, 128);
   hair::ReferenceState state = hair::referenceInitialState(set);
   double deepest = 0.0;
   for (uint64_t frame = 0; frame < 120; ++frame)
@@ -74,8 +72,7 @@ TEST(Reference, NoParticleEndsInsideTheHeadSphere) {
 // Without the collider, strands fall through: the collision test above is not vacuous.
 TEST(Reference, WithoutTheColliderStrandsFallThroughTheHead) {
   hair::Scene scene = hair::defaultScene();
-  scene.strands.count = 128;
-  hair::StrandSet set = hair::growSphereCap(scene.strands, scene.head.radiusMeters, hair::headTransform(scene, 0.0));
+  hair::StrandSet set = capSet(scene, 128);
   hair::ReferenceState state = hair::referenceInitialState(set);
   uint32_t inside = 0;
   for (uint64_t frame = 0; frame < 60; ++frame)

@@ -33,17 +33,6 @@ const double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // Strands grown on the head's cap, in simulation space (as loadSceneAssets places them), so that a
 // head kilometres out gets the same numbers as one at the origin.
-hair::StrandSet capSet(const hair::Scene& scene, uint32_t strands) {
-  hair::StrandSettings settings = scene.strands;
-  settings.count = strands;
-  return hair::growSphereCap(settings, scene.head.radiusMeters, hair::simulationTransform(scene, 0.0));
-}
-
-hair::Simulation simulationFor(const vk::Context& context, const hair::Scene& scene, const hair::StrandSet& set,
-                               bool diagnostics = false) {
-  return hair::createSimulation(context, hair::makePlan(scene, set, hair::Mesh{}, 1, diagnostics), set,
-                                scene.colliders);
-}
 
 bool isFinite(glm::dvec3 v) { return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z); }
 

@@ -28,6 +28,18 @@ void GpuTest::TearDown() {
   EXPECT_EQ(vk::validationMessageCount(), 0u) << "validation messages were reported (see the log)";
 }
 
+hair::StrandSet capSet(const hair::Scene& scene, uint32_t strands) {
+  hair::StrandSettings settings = scene.strands;
+  settings.count = strands;
+  return hair::growSphereCap(settings, scene.head.radiusMeters, hair::simulationTransform(scene, 0.0));
+}
+
+hair::Simulation simulationFor(const vk::Context& context, const hair::Scene& scene, const hair::StrandSet& set,
+                               bool diagnostics) {
+  return hair::createSimulation(context, hair::makePlan(scene, set, hair::Mesh{}, 1, diagnostics), set,
+                                scene.colliders);
+}
+
 void stepOnGpu(const vk::Context& context, const hair::Simulation& simulation,
                const std::vector<hair::StepInput>& steps) {
   VkCommandBuffer cmd = vk::beginOneTimeCommands(context);

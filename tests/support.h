@@ -20,6 +20,12 @@ protected:
   vk::Context context;
 };
 
+// `strands` strands of the scene's cap emitter, placed as loadSceneAssets places them.
+hair::StrandSet capSet(const hair::Scene& scene, uint32_t strands);
+// The scene's simulation of `set`, as its frame plan has it.
+hair::Simulation simulationFor(const vk::Context& context, const hair::Scene& scene, const hair::StrandSet& set,
+                               bool diagnostics = false);
+
 // Records one frame's substeps on the GPU and waits.
 void stepOnGpu(const vk::Context& context, const hair::Simulation& simulation,
                const std::vector<hair::StepInput>& steps);
