@@ -906,34 +906,31 @@ std::vector<glm::dvec3> afterOneSecond(const vk::Context& context, hair::Scene s
   return positions;
 }
 
-TEST_F(FrameRate, SamePoseAt30_60_120HzWithEqualSubsteps) {
+// One second of the default scene at 30 and 120 Hz against 60 Hz, for DFTL and XPBD, with
+// `substeps` per frame at 30/60/120 Hz and the substep limit `maxSubstep`: the largest particle
+// difference is under 1e-6 m (measured 0: bit-identical, since the substeps land on the same times).
+void expectSamePose(const vk::Context& context, const uint32_t (&substeps)[3], double maxSubstep, const char* how) {
   for (hair::SolverMethod method : {hair::SolverMethod::Dftl, hair::SolverMethod::Xpbd}) {
     hair::Scene scene = hair::defaultScene();
     scene.solver.method = method;
-    std::vector<glm::dvec3> at60 = afterOneSecond(context, scene, 60.0, 4, 1.0 / 120.0);
-    double d30 = maxDifference(afterOneSecond(context, scene, 30.0, 8, 1.0 / 120.0), at60);
-    double d120 = maxDifference(afterOneSecond(context, scene, 120.0, 2, 1.0 / 120.0), at60);
-    std::printf("%s, 1 s at 30 and 120 Hz against 60 Hz (8, 2 and 4 substeps): max particle difference %.3g and %.3g m\n",
-                name(method), d30, d120);
-    EXPECT_LT(d30, 1e-6) << name(method);  // measured 0 (bit-identical)
-    EXPECT_LT(d120, 1e-6) << name(method); // measured 0
+    std::vector<glm::dvec3> at60 = afterOneSecond(context, scene, 60.0, substeps[1], maxSubstep);
+    double d30 = maxDifference(afterOneSecond(context, scene, 30.0, substeps[0], maxSubstep), at60);
+    double d120 = maxDifference(afterOneSecond(context, scene, 120.0, substeps[2], maxSubstep), at60);
+    std::printf("%s, %s, 30 and 120 Hz against 60 Hz: max particle difference %.3g and %.3g m\n", name(method), how,
+                d30, d120);
+    EXPECT_LT(d30, 1e-6) << name(method);
+    EXPECT_LT(d120, 1e-6) << name(method);
   }
+}
+
+TEST_F(FrameRate, SamePoseAt30_60_120HzWithEqualSubsteps) {
+  expectSamePose(context, {8, 4, 2}, 1.0 / 120.0, "8, 4 and 2 substeps");
 }
 
 // The same with the automatic limit choosing: substeps = 1 and maxSubstepSeconds = 1/240 give 8, 4
 // and 2 substeps.
 TEST_F(FrameRate, SamePoseWhenTheSubstepLimitChoosesTheSubsteps) {
-  for (hair::SolverMethod method : {hair::SolverMethod::Dftl, hair::SolverMethod::Xpbd}) {
-    hair::Scene scene = hair::defaultScene();
-    scene.solver.method = method;
-    std::vector<glm::dvec3> at60 = afterOneSecond(context, scene, 60.0, 1, 1.0 / 240.0);
-    double d30 = maxDifference(afterOneSecond(context, scene, 30.0, 1, 1.0 / 240.0), at60);
-    double d120 = maxDifference(afterOneSecond(context, scene, 120.0, 1, 1.0 / 240.0), at60);
-    std::printf("%s, maxSubstepSeconds 1/240, 30 and 120 Hz against 60 Hz: max particle difference %.3g and %.3g m\n",
-                name(method), d30, d120);
-    EXPECT_LT(d30, 1e-6) << name(method);  // measured 0 (bit-identical)
-    EXPECT_LT(d120, 1e-6) << name(method); // measured 0
-  }
+  expectSamePose(context, {1, 1, 1}, 1.0 / 240.0, "maxSubstepSeconds 1/240");
 }
 
 } // namespace
