@@ -110,7 +110,7 @@ FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& hea
   FramePlan plan;
   plan.strandCount = strands.strandCount();
   plan.particleCount = strands.particleCount();
-  plan.segmentCount = uint32_t(segmentIndices(strands).size() / 2);
+  for (const gpu::Strand& strand : strands.strands) plan.segmentCount += strand.particleCount > 0 ? strand.particleCount - 1 : 0;
   plan.simulate = sceneMoves(scene, strands);
   plan.substeps = plan.simulate ? effectiveSubsteps(scene.solver) : 0;
   plan.solver = scene.solver.method;
