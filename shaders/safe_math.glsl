@@ -10,3 +10,7 @@ vec3 anyPerpendicular(vec3 n) {
   vec3 other = abs(n.x) < 0.9 ? vec3(1.0, 0.0, 0.0) : vec3(0.0, 1.0, 0.0);
   return normalize(cross(n, other));
 }
+
+bool isFinite(vec3 v) {
+  return !any(isnan(v)) && !any(isinf(v));
+}

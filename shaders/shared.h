@@ -18,7 +18,8 @@ using uint = uint32_t;
 #endif
 
 // Workgroup size of the simulation: one invocation per strand (follow-the-leader is sequential
-// down a strand). 64 suits NVIDIA and AMD; lavapipe runs any size from 8 to 1024 at one speed.
+// down a strand), which holds its strand through a frame's substeps. 64 suits NVIDIA and AMD;
+// lavapipe runs any size from 8 to 1024 at one speed.
 SHARED_CONST kSimulateLocalSize = 64;
 
 // Descriptor bindings of the simulation (set 0, push descriptors).
@@ -29,9 +30,8 @@ SHARED_CONST kBindingStrands = 3;    // Strand[strands]
 SHARED_CONST kBindingRestLengths = 4; // float[particles]: rest length of the segment ending here
 SHARED_CONST kBindingColliders = 5;   // vec4[colliders]: xyz centre in head space, w radius (metres)
 SHARED_CONST kBindingRestPose = 6;    // vec4[particles]: rest position in head space (resets, bending)
-SHARED_CONST kBindingPrevious = 7;    // vec4[particles]: positions before the step (PBD and XPBD)
-SHARED_CONST kBindingScratch = 8;     // vec4[particles]: XPBD multipliers (x stretch, y bend) or Jacobi sums
-SHARED_CONST kBindingStats = 9;       // StrandStats[strands], diagnostics on
+SHARED_CONST kBindingHeadTransforms = 7; // mat4[substeps]: head to simulation space at each substep's end
+SHARED_CONST kBindingStats = 8;       // StrandStats[strands], diagnostics on
 
 // Descriptor bindings of the strand renderer (set 0, push descriptors).
 SHARED_CONST kBindingRenderPositions = 0;
@@ -56,6 +56,7 @@ SHARED_CONST kSpecSolver = 3;          // simulate.comp: kSolver*
 SHARED_CONST kSpecIterations = 4;      // simulate.comp: PBD and XPBD iterations per substep
 SHARED_CONST kSpecBending = 5;         // simulate.comp: 1 = bending constraints (PBD and XPBD)
 SHARED_CONST kSpecStats = 6;           // simulate.comp: 1 = write StrandStats
+SHARED_CONST kSpecMaxParticles = 7;    // simulate.comp: the longest strand's particles (array sizes)
 SHARED_CONST kMaxColliders = 64;       // a scene lists at most this many spheres
 
 struct Strand {
@@ -73,23 +74,20 @@ struct ParticleAttributes {
   float rootDistance; // 0 at the root, 1 at the tip, by rest length
 };
 
-// Push constants of one simulation step (one substep).
-struct StepParams {
-  mat4 headTransform;   // head space to simulation space at the end of this step
-  vec4 gravityDt;       // xyz gravity m/s^2, w: step dt in seconds
-  vec4 guards;          // x: teleport distance (m), y: 1 = reset non-finite strands, z: 1 = swept spheres
-  float damping;        // DFTL s_damping in [0, 1]
+// Push constants of one frame of the simulation: what its substeps share. The head transform of
+// each substep is in the kBindingHeadTransforms buffer.
+struct FrameParams {
+  vec4 gravityDt;          // xyz gravity m/s^2, w: substep dt in seconds
+  vec4 guards;             // x: teleport distance (m), y: 1 = reset non-finite strands, z: 1 = swept spheres
+  float damping;           // DFTL s_damping in [0, 1]
   uint strandCount;
-  uint flags;           // kStepWriteTangents | kStepWriteStats
-  float velocityDecay;  // exp(-damping_per_second * dt): explicit, dt-aware damping
+  uint substeps;
+  float velocityDecay;     // exp(-damping_per_second * dt): explicit, dt-aware damping
   float stretchCompliance; // XPBD alpha of the distance constraints (m/N)
   float bendCompliance;    // XPBD alpha of the bending constraints (distance to the particle two ahead)
   float relaxation;        // Jacobi over-relaxation
   uint pad;
 };
-
-SHARED_CONST kStepWriteTangents = 1; // the last substep of a frame
-SHARED_CONST kStepWriteStats = 2;    // the last substep, when diagnostics are on
 
 // Solvers (specialization constant kSpecSolver).
 SHARED_CONST kSolverDftl = 0;        // DFTL; plain FTL is DFTL with damping 0
@@ -97,7 +95,7 @@ SHARED_CONST kSolverPbdGaussSeidel = 1;
 SHARED_CONST kSolverPbdJacobi = 2;
 SHARED_CONST kSolverXpbd = 3;
 
-// Per-strand diagnostics of the last substep, read back a frame later (no stall).
+// Per-strand diagnostics of a frame's last substep, read back a frame later (no stall).
 struct StrandStats {
   float maxStretch;     // max |l/l0 - 1|
   float maxPenetration; // metres into any collider (0 when none)
@@ -136,7 +134,7 @@ struct Material {
 #ifdef __cplusplus
 static_assert(sizeof(Strand) == 48, "Strand must match std430");
 static_assert(sizeof(ParticleAttributes) == 8, "ParticleAttributes must match std430");
-static_assert(sizeof(StepParams) == 128, "StepParams must match the push-constant block");
+static_assert(sizeof(FrameParams) == 64, "FrameParams must match the push-constant block");
 static_assert(sizeof(StrandStats) == 32, "StrandStats must match std430");
 static_assert(sizeof(DrawParams) <= 128, "DrawParams must fit the guaranteed 128 bytes");
 static_assert(sizeof(HeadDrawParams) <= 128, "HeadDrawParams must fit the guaranteed 128 bytes");

@@ -1,20 +1,23 @@
-// One simulation substep for one strand per invocation, in place in the storage buffers.
+// One frame of the simulation for one strand per invocation: the strand is read from the storage
+// buffers once, held in this invocation's arrays through every substep, and written back once.
+// On lavapipe each storage-buffer access is a loop over the SIMD lanes, and on a GPU it is memory
+// traffic, so reading and writing once per frame instead of once per substep is most of the speed.
 //
 // DFTL (Mueller et al. 2012): predict under gravity, follow the leader from root to tip with the
 // collider spheres resolved inside the sweep (so lengths stay exact), then the velocity with the
 // DFTL correction s_damping * (-d_{i+1}) / dt. PBD (Gauss-Seidel or Jacobi) and XPBD: predict, then
 // `kIterations` passes over the distance constraints (and the bending constraints to the particle
 // two ahead), the spheres as inequality constraints, and the velocity from the realized motion.
-// Every solver ends with the same guards and outputs: a strand with a non-finite particle, or whose
+// Every solver ends each substep with the same guards: a strand with a non-finite particle, or whose
 // root jumped more than the teleport distance, is put back to its rest pose on the head (and
-// counted); tangents on a frame's last substep; realized-velocity diagnostics when asked.
+// counted). After the last substep: tangents, and realized-velocity diagnostics when asked.
 //
 // The CPU reference (engine/hair/reference.cpp) is the same algorithm in double precision. Built
 // twice: simulate.comp without collisions, simulate_colliders.comp with -DCOLLIDERS (a
 // specialization constant then sets the sphere count). Validation checks descriptors against the
 // unspecialized module, so a scene without colliders needs a module without the collider buffer;
-// the buffers only some solvers use (previous positions, scratch, stats) are declared in every
-// module and bound to a stand-in when the plan has no such buffer: specialization removes the code.
+// the buffers only some passes use (rest pose, stats) are declared in every module and bound to a
+// stand-in when the plan has no such buffer: specialization removes the code.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
@@ -24,6 +27,7 @@ layout(constant_id = 3) const uint kSolver = kSolverDftl;
 layout(constant_id = 4) const uint kIterations = 1;
 layout(constant_id = 5) const bool kBending = false;
 layout(constant_id = 6) const bool kStats = false;
+layout(constant_id = 7) const uint kMaxParticles = 16; // kSpecMaxParticles: the longest strand's count
 
 layout(std430, binding = kBindingPositions) buffer Positions { vec4 positions[]; };
 layout(std430, binding = kBindingVelocities) buffer Velocities { vec4 velocities[]; };
@@ -31,15 +35,26 @@ layout(std430, binding = kBindingTangents) writeonly buffer Tangents { vec4 tang
 layout(std430, binding = kBindingStrands) readonly buffer Strands { Strand strands[]; };
 layout(std430, binding = kBindingRestLengths) readonly buffer RestLengths { float restLengths[]; };
 layout(std430, binding = kBindingRestPose) readonly buffer RestPose { vec4 restPose[]; };
-layout(std430, binding = kBindingPrevious) buffer Previous { vec4 previous[]; };
-layout(std430, binding = kBindingScratch) buffer Scratch { vec4 scratch[]; };
+layout(std430, binding = kBindingHeadTransforms) readonly buffer HeadTransforms { mat4 headTransforms[]; };
 layout(std430, binding = kBindingStats) writeonly buffer Stats { StrandStats stats[]; };
 #ifdef COLLIDERS // the simulate_colliders.comp variant; without it there is no collision code or buffer
 layout(constant_id = 1) const uint kColliderCount = 1; // kSpecColliderCount
 layout(std430, binding = kBindingColliders) readonly buffer Colliders { vec4 colliders[]; };
+vec4 spheres[kColliderCount]; // this substep's spheres: xyz centre in simulation space, w radius
 #endif
 
-layout(push_constant) uniform Push { StepParams step; };
+layout(push_constant) uniform Push { FrameParams frame; };
+
+// The strand this invocation simulates, for the whole frame. At least 64 long: Mesa turns the
+// indexing of shorter arrays into select chains, which took lavapipe 15-50 s to compile per
+// pipeline at 16 particles and ran no faster.
+const uint kArraySize = kMaxParticles > 64u ? kMaxParticles : 64u;
+vec4 x[kArraySize];           // xyz position, w inverse mass (0 = pinned)
+vec3 v[kArraySize];           // stored velocity
+float restLength[kArraySize]; // of the segment ending at each particle
+vec3 start[kArraySize];       // PBD and XPBD: positions before the substep
+vec4 scratch[kArraySize];     // XPBD multipliers (x stretch, y bend) or Jacobi sums (xyz, w count)
+float bendRest[kArraySize];   // bending on: rest distance to the particle two back
 
 #include "safe_math.glsl"
 
@@ -77,7 +92,7 @@ vec3 sweptSphere(vec3 from, vec3 to, vec3 centre, float radius) {
   vec3 offset = from - centre;
   float b = dot(offset, motion);
   float c = dot(offset, offset) - radius * radius;
-  if (step.guards.z == 0.0) return to;
+  if (frame.guards.z == 0.0) return to;
   // Short moves cannot tunnel (the projection catches them); this also keeps sliding particles free.
   if (a < 0.0625 * radius * radius || b >= 0.0) return to; // short, or moving away
   if (c <= 0.0) return from; // on or in the sphere already, moving further in: hold
@@ -91,18 +106,12 @@ vec3 sweptSphere(vec3 from, vec3 to, vec3 centre, float radius) {
 vec3 pushOutOfSpheres(vec3 p) {
 #ifdef COLLIDERS
   for (uint c = 0; c < kColliderCount; ++c) {
-    vec3 centre = (step.headTransform * vec4(colliders[c].xyz, 1.0)).xyz;
-    vec3 fromCentre = p - centre;
-    float radius = colliders[c].w;
-    if (dot(fromCentre, fromCentre) < radius * radius)
-      p = centre + safeNormalize(fromCentre, vec3(0.0, 1.0, 0.0)) * radius;
+    vec3 fromCentre = p - spheres[c].xyz;
+    if (dot(fromCentre, fromCentre) < spheres[c].w * spheres[c].w)
+      p = spheres[c].xyz + safeNormalize(fromCentre, vec3(0.0, 1.0, 0.0)) * spheres[c].w;
   }
 #endif
   return p;
-}
-
-vec3 rootPosition(uint strandIndex) {
-  return (step.headTransform * vec4(strands[strandIndex].rootLocal.xyz, 1.0)).xyz;
 }
 
 #include "simulate_dftl.glsl"
@@ -111,26 +120,48 @@ vec3 rootPosition(uint strandIndex) {
 
 void main() {
   uint strandIndex = gl_GlobalInvocationID.x;
-  if (strandIndex >= step.strandCount) return;
-  uint first = strands[strandIndex].firstParticle;
-  uint count = strands[strandIndex].particleCount;
-  float dt = step.gravityDt.w;
-  if (count == 0 || !(dt > 0.0)) return; // dt is validated on input; never divide by a bad one
+  if (strandIndex >= frame.strandCount) return;
+  Strand strand = strands[strandIndex];
+  uint first = strand.firstParticle;
+  uint count = min(strand.particleCount, kMaxParticles); // the plan sizes kMaxParticles to the longest
+  if (count == 0 || !(frame.gravityDt.w > 0.0)) return; // dt is validated on input; never divide by a bad one
 
-  vec3 root = rootPosition(strandIndex);
-  vec3 rootOld = positions[first].xyz;
-  bool teleported = distance(root, rootOld) > step.guards.x;
-  vec2 motion = vec2(0.0); // realized kinetic energy and max speed
-  if (teleported) resetToRestPose(first, count);
-  else if (kPbd) motion = pbdStep(strandIndex, first, count, root, rootOld);
-  else motion = dftlStep(strandIndex, first, count, root, rootOld);
-  bool nonFinite = step.guards.y != 0.0 && !strandIsFinite(first, count);
-  if (nonFinite) {
-    resetToRestPose(first, count);
+  for (uint i = 0; i < count; ++i) {
+    x[i] = positions[first + i];
+    v[i] = velocities[first + i].xyz;
+    restLength[i] = restLengths[first + i];
+  }
+  if (kPbd && kBending)
+    for (uint i = 2; i < count; ++i) bendRest[i] = distance(restPose[first + i].xyz, restPose[first + i - 2].xyz);
+
+  vec2 motion = vec2(0.0); // realized kinetic energy and max speed of the last substep
+  bool teleported = false, nonFinite = false;
+  vec3 rootDirection = vec3(0.0, -1.0, 0.0);
+  for (uint s = 0; s < frame.substeps; ++s) {
+    mat4 head = headTransforms[s]; // head space to simulation space at the end of substep s
+#ifdef COLLIDERS
+    for (uint c = 0; c < kColliderCount; ++c)
+      spheres[c] = vec4((head * vec4(colliders[c].xyz, 1.0)).xyz, colliders[c].w);
+#endif
+    vec3 root = (head * vec4(strand.rootLocal.xyz, 1.0)).xyz;
+    rootDirection = safeNormalize(mat3(head) * strand.directionLocal.xyz, vec3(0.0, -1.0, 0.0));
+    teleported = distance(root, x[0].xyz) > frame.guards.x;
     motion = vec2(0.0);
+    bool finite = true;
+    if (teleported) resetToRestPose(first, count, head);
+    else if (kPbd) motion = pbdStep(count, root, finite);
+    else motion = dftlStep(count, root, rootDirection, finite);
+    nonFinite = frame.guards.y != 0.0 && !finite;
+    if (nonFinite) {
+      resetToRestPose(first, count, head);
+      motion = vec2(0.0);
+    }
   }
 
-  vec3 rootDirection = safeNormalize(mat3(step.headTransform) * strands[strandIndex].directionLocal.xyz, vec3(0, -1, 0));
-  if ((step.flags & kStepWriteTangents) != 0) writeTangents(first, count, rootDirection);
-  if (kStats && (step.flags & kStepWriteStats) != 0) writeStats(strandIndex, first, count, motion, nonFinite, teleported);
+  for (uint i = 0; i < count; ++i) {
+    positions[first + i].xyz = x[i].xyz;
+    velocities[first + i].xyz = v[i];
+  }
+  writeTangents(first, count, rootDirection);
+  if (kStats) writeStats(strandIndex, first, count, motion, nonFinite, teleported);
 }

@@ -13,7 +13,7 @@ float constraintStep(vec3 pa, vec3 pb, float wa, float wb, float rest, float com
   vec3 d = pb - pa;
   float len = length(d);
   normal = len > 1e-12 ? d / len : vec3(0.0, -1.0, 0.0);
-  float dt = step.gravityDt.w;
+  float dt = frame.gravityDt.w;
   float alpha = compliance / (dt * dt);
   float denominator = wa + wb + alpha;
   if (denominator <= 0.0) return 0.0;
@@ -22,85 +22,78 @@ float constraintStep(vec3 pa, vec3 pb, float wa, float wb, float rest, float com
   return deltaLambda;
 }
 
-float bendRest(uint k) { return distance(restPose[k].xyz, restPose[k - 2].xyz); }
-
 const bool kKeepLambdas = kSolver == kSolverXpbd && kIterations > 1; // else each starts at 0
 
-void gaussSeidelPass(uint first, uint count) {
+void gaussSeidelPass(uint count) {
   for (uint i = 1; i < count; ++i) {
-    uint k = first + i;
-    vec4 a = positions[k - 1], b = positions[k];
+    vec4 a = x[i - 1], b = x[i];
     vec3 normal;
-    float lambda = kKeepLambdas ? scratch[k].x : 0.0;
-    float dl = constraintStep(a.xyz, b.xyz, a.w, b.w, restLengths[k], step.stretchCompliance, lambda, normal);
-    if (kKeepLambdas) scratch[k].x = lambda;
-    positions[k - 1].xyz = a.xyz - a.w * dl * normal;
-    positions[k].xyz = b.xyz + b.w * dl * normal;
+    float lambda = kKeepLambdas ? scratch[i].x : 0.0;
+    float dl = constraintStep(a.xyz, b.xyz, a.w, b.w, restLength[i], frame.stretchCompliance, lambda, normal);
+    if (kKeepLambdas) scratch[i].x = lambda;
+    x[i - 1].xyz = a.xyz - a.w * dl * normal;
+    x[i].xyz = b.xyz + b.w * dl * normal;
     if (kBending && i >= 2) {
-      vec4 c = positions[k - 2];
-      b = positions[k];
-      float bendLambda = kKeepLambdas ? scratch[k].y : 0.0;
-      float db = constraintStep(c.xyz, b.xyz, c.w, b.w, bendRest(k), step.bendCompliance, bendLambda, normal);
-      if (kKeepLambdas) scratch[k].y = bendLambda;
-      positions[k - 2].xyz = c.xyz - c.w * db * normal;
-      positions[k].xyz = b.xyz + b.w * db * normal;
+      vec4 c = x[i - 2];
+      b = x[i];
+      float bendLambda = kKeepLambdas ? scratch[i].y : 0.0;
+      float db = constraintStep(c.xyz, b.xyz, c.w, b.w, bendRest[i], frame.bendCompliance, bendLambda, normal);
+      if (kKeepLambdas) scratch[i].y = bendLambda;
+      x[i - 2].xyz = c.xyz - c.w * db * normal;
+      x[i].xyz = b.xyz + b.w * db * normal;
     }
   }
 }
 
-void jacobiPass(uint first, uint count) {
-  for (uint i = 0; i < count; ++i) scratch[first + i] = vec4(0.0);
+void jacobiPass(uint count) {
+  for (uint i = 0; i < count; ++i) scratch[i] = vec4(0.0);
   for (uint i = 1; i < count; ++i) {
-    uint k = first + i;
-    vec4 a = positions[k - 1], b = positions[k];
+    vec4 a = x[i - 1], b = x[i];
     vec3 normal;
     float lambda = 0.0;
-    float dl = constraintStep(a.xyz, b.xyz, a.w, b.w, restLengths[k], step.stretchCompliance, lambda, normal);
-    scratch[k - 1] += vec4(-a.w * dl * normal, 1.0);
-    scratch[k] += vec4(b.w * dl * normal, 1.0);
+    float dl = constraintStep(a.xyz, b.xyz, a.w, b.w, restLength[i], frame.stretchCompliance, lambda, normal);
+    scratch[i - 1] += vec4(-a.w * dl * normal, 1.0);
+    scratch[i] += vec4(b.w * dl * normal, 1.0);
     if (kBending && i >= 2) {
-      vec4 c = positions[k - 2];
-      float db = constraintStep(c.xyz, b.xyz, c.w, b.w, bendRest(k), step.bendCompliance, lambda, normal);
-      scratch[k - 2] += vec4(-c.w * db * normal, 1.0);
-      scratch[k] += vec4(b.w * db * normal, 1.0);
+      vec4 c = x[i - 2];
+      float db = constraintStep(c.xyz, b.xyz, c.w, b.w, bendRest[i], frame.bendCompliance, lambda, normal);
+      scratch[i - 2] += vec4(-c.w * db * normal, 1.0);
+      scratch[i] += vec4(b.w * db * normal, 1.0);
     }
   }
-  for (uint i = 0; i < count; ++i) {
-    vec4 sum = scratch[first + i];
-    if (sum.w > 0.0) positions[first + i].xyz += step.relaxation * sum.xyz / sum.w;
-  }
+  for (uint i = 0; i < count; ++i)
+    if (scratch[i].w > 0.0) x[i].xyz += frame.relaxation * scratch[i].xyz / scratch[i].w;
 }
 
-vec2 pbdStep(uint strandIndex, uint first, uint count, vec3 root, vec3 rootOld) {
-  float dt = step.gravityDt.w;
-  vec3 gravity = step.gravityDt.xyz;
-  positions[first].xyz = root;
-  previous[first] = vec4(rootOld, 0.0);
+// Returns what dftlStep returns.
+vec2 pbdStep(uint count, vec3 root, out bool finite) {
+  float dt = frame.gravityDt.w;
+  vec3 gravity = frame.gravityDt.xyz;
+  start[0] = x[0].xyz;
+  x[0].xyz = root;
   for (uint i = 1; i < count; ++i) {
-    uint k = first + i;
-    vec4 p = positions[k];
-    vec3 x = p.xyz;
-    previous[k] = vec4(x, 0.0);
-    vec3 predicted = p.w > 0.0 ? x + dt * velocities[k].xyz + dt * dt * gravity : x;
+    vec3 old = x[i].xyz;
+    start[i] = old;
+    vec3 predicted = x[i].w > 0.0 ? old + dt * v[i] + dt * dt * gravity : old;
 #ifdef COLLIDERS
-    for (uint c = 0; c < kColliderCount; ++c)
-      predicted = sweptSphere(x, predicted, (step.headTransform * vec4(colliders[c].xyz, 1.0)).xyz, colliders[c].w);
+    for (uint c = 0; c < kColliderCount; ++c) predicted = sweptSphere(old, predicted, spheres[c].xyz, spheres[c].w);
 #endif
-    positions[k].xyz = predicted;
-    if (kKeepLambdas) scratch[k] = vec4(0.0);
+    x[i].xyz = predicted;
+    if (kKeepLambdas) scratch[i] = vec4(0.0);
   }
   for (uint iteration = 0; iteration < kIterations; ++iteration) {
-    if (kSolver == kSolverPbdJacobi) jacobiPass(first, count);
-    else gaussSeidelPass(first, count);
-    positions[first].xyz = root; // a pinned root has w = 0; keep it exact
-    for (uint i = 1; i < count; ++i) positions[first + i].xyz = pushOutOfSpheres(positions[first + i].xyz);
+    if (kSolver == kSolverPbdJacobi) jacobiPass(count);
+    else gaussSeidelPass(count);
+    x[0].xyz = root; // a pinned root has w = 0; keep it exact
+    for (uint i = 1; i < count; ++i) x[i].xyz = pushOutOfSpheres(x[i].xyz);
   }
   vec2 motion = vec2(0.0);
-  velocities[first].xyz = (root - rootOld) / dt;
+  v[0] = (root - start[0]) / dt;
+  finite = isFinite(v[0]);
   for (uint i = 1; i < count; ++i) {
-    uint k = first + i;
-    vec3 realized = (positions[k].xyz - previous[k].xyz) / dt;
-    velocities[k].xyz = step.velocityDecay * realized;
+    vec3 realized = (x[i].xyz - start[i]) / dt;
+    v[i] = frame.velocityDecay * realized;
+    finite = finite && isFinite(x[i].xyz) && isFinite(v[i]);
     motion = vec2(motion.x + 0.5 * dot(realized, realized), max(motion.y, length(realized)));
   }
   return motion;

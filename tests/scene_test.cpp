@@ -135,11 +135,14 @@ TEST(FramePlan, DefaultSceneHasCollisionTheHeadSphereAndBothLobes) {
 // positions (16), Jacobi its scratch (16).
 TEST(FramePlan, ReportsTheMemoryPerParticle) {
   hair::Scene scene = hair::defaultScene();
-  EXPECT_EQ(hair::planToJson(planFor(scene))["bytes_per_particle"], 76.0);
-  scene.solver.method = hair::SolverMethod::PbdGaussSeidel;
-  EXPECT_EQ(hair::planToJson(planFor(scene))["bytes_per_particle"], 92.0);
-  scene.solver.method = hair::SolverMethod::PbdJacobi;
-  EXPECT_EQ(hair::planToJson(planFor(scene))["bytes_per_particle"], 108.0);
+  // Positions, velocities and tangents (vec4), rest lengths (float), the rest pose (vec4) and the
+  // renderer's attributes (8 B). Every solver keeps its working arrays (previous positions, XPBD
+  // multipliers, Jacobi sums) in the invocation for the frame, so none adds a buffer.
+  for (hair::SolverMethod method : {hair::SolverMethod::Dftl, hair::SolverMethod::PbdGaussSeidel,
+                                    hair::SolverMethod::PbdJacobi, hair::SolverMethod::Xpbd}) {
+    scene.solver.method = method;
+    EXPECT_EQ(hair::planToJson(planFor(scene))["bytes_per_particle"], 76.0) << hair::solverName(method);
+  }
   scene.solver.simulate = false; // static: positions, tangents and attributes only
   EXPECT_EQ(hair::planToJson(planFor(scene))["bytes_per_particle"], 40.0);
 }

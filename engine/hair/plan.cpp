@@ -5,6 +5,8 @@
 
 #include "shared.h"
 
+#include <algorithm>
+
 namespace hair {
 namespace {
 
@@ -31,10 +33,8 @@ void planSimulation(FramePlan& plan) {
   plan.buffers.push_back({"strands", uint64_t(plan.strandCount) * sizeof(gpu::Strand)});
   plan.buffers.push_back({"rest_lengths", particles * sizeof(float), true});
   plan.buffers.push_back({"rest_pose", particles * sizeof(glm::vec4), true});
+  plan.buffers.push_back({"head_transforms", uint64_t(plan.substeps) * sizeof(glm::mat4)});
   bool pbd = isPbdFamily(plan.solver);
-  if (pbd) plan.buffers.push_back({"previous", particles * sizeof(glm::vec4), true});
-  bool scratch = plan.solver == SolverMethod::PbdJacobi || (plan.solver == SolverMethod::Xpbd && plan.iterations > 1);
-  if (scratch) plan.buffers.push_back({"scratch", particles * sizeof(glm::vec4), true});
   if (plan.colliderCount > 0) plan.buffers.push_back({"colliders", uint64_t(plan.colliderCount) * sizeof(glm::vec4)});
   if (plan.diagnostics) plan.buffers.push_back({"stats", uint64_t(plan.strandCount) * sizeof(gpu::StrandStats)});
   std::vector<std::pair<std::string, uint32_t>> constants = {{"local_size", gpu::kSimulateLocalSize},
@@ -43,8 +43,9 @@ void planSimulation(FramePlan& plan) {
   if (pbd) constants.push_back({"bending", plan.bending ? 1u : 0u});
   constants.push_back({"stats", plan.diagnostics ? 1u : 0u});
   if (plan.colliderCount > 0) constants.push_back({"collider_count", plan.colliderCount});
+  constants.push_back({"max_particles", plan.maxParticlesPerStrand});
   plan.pipelines.push_back({"simulate", {plan.colliderCount > 0 ? "simulate_colliders.comp" : "simulate.comp"}, constants});
-  plan.passes.push_back({"simulation", {"simulate"}, plan.substeps, 0});
+  plan.passes.push_back({"simulation", {"simulate"}, 1, 0}); // every substep in one dispatch
 }
 
 void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
@@ -110,7 +111,10 @@ FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& hea
   FramePlan plan;
   plan.strandCount = strands.strandCount();
   plan.particleCount = strands.particleCount();
-  for (const gpu::Strand& strand : strands.strands) plan.segmentCount += strand.particleCount > 0 ? strand.particleCount - 1 : 0;
+  for (const gpu::Strand& strand : strands.strands) {
+    plan.segmentCount += strand.particleCount > 0 ? strand.particleCount - 1 : 0;
+    plan.maxParticlesPerStrand = std::max(plan.maxParticlesPerStrand, strand.particleCount);
+  }
   plan.simulate = sceneMoves(scene, strands);
   plan.substeps = plan.simulate ? effectiveSubsteps(scene.solver) : 0;
   plan.solver = scene.solver.method;
@@ -141,6 +145,7 @@ nlohmann::json planToJson(const FramePlan& plan) {
   json["strands"] = plan.strandCount;
   json["particles"] = plan.particleCount;
   json["segments"] = plan.segmentCount;
+  json["max_particles_per_strand"] = plan.maxParticlesPerStrand;
   if (plan.simulate) json["solver"] = {{"method", solverName(plan.solver)}, {"substeps", plan.substeps}};
   json["passes"] = nlohmann::json::array();
   for (const PassPlan& pass : plan.passes) {

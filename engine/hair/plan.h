@@ -51,6 +51,7 @@ struct FramePlan {
   Expansion expansion = Expansion::Geometry; // resolved: Geometry or Vertex
   uint32_t samples = 1;                       // MSAA of the render targets
   uint32_t strandCount = 0, particleCount = 0, segmentCount = 0, headIndexCount = 0;
+  uint32_t maxParticlesPerStrand = 0; // the simulation holds a strand this long in each invocation
   std::vector<PassPlan> passes;
   std::vector<PipelinePlan> pipelines;
   std::vector<BufferPlan> buffers;

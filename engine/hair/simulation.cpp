@@ -3,6 +3,10 @@
 
 #include "../vk/check.h"
 
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+
 namespace hair {
 namespace {
 
@@ -29,12 +33,11 @@ void createPipeline(const vk::Context& context, const FramePlan& plan, Simulatio
   VkShaderStageFlags compute = VK_SHADER_STAGE_COMPUTE_BIT;
   std::vector<vk::DescriptorBinding> bindings;
   for (uint32_t binding : {gpu::kBindingPositions, gpu::kBindingVelocities, gpu::kBindingTangents, gpu::kBindingStrands,
-                           gpu::kBindingRestLengths, gpu::kBindingRestPose, gpu::kBindingPrevious, gpu::kBindingScratch,
-                           gpu::kBindingStats})
+                           gpu::kBindingRestLengths, gpu::kBindingRestPose, gpu::kBindingHeadTransforms, gpu::kBindingStats})
     bindings.push_back({binding, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute});
   if (plan.colliderCount > 0) bindings.push_back({gpu::kBindingColliders, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute});
   simulation.setLayout = vk::createPushDescriptorLayout(context, bindings);
-  simulation.layout = vk::createPipelineLayout(context, simulation.setLayout, compute, sizeof(gpu::StepParams));
+  simulation.layout = vk::createPipelineLayout(context, simulation.setLayout, compute, sizeof(gpu::FrameParams));
   const PipelinePlan& planned = *plan.pipeline("simulate");
   vk::SpecConstants constants;
   constants.set(gpu::kSpecLocalSize, gpu::kSimulateLocalSize);
@@ -44,6 +47,7 @@ void createPipeline(const vk::Context& context, const FramePlan& plan, Simulatio
     if (name == "bending") constants.set(gpu::kSpecBending, value);
     if (name == "stats") constants.set(gpu::kSpecStats, value);
     if (name == "collider_count") constants.set(gpu::kSpecColliderCount, value);
+    if (name == "max_particles") constants.set(gpu::kSpecMaxParticles, value);
   }
   VkShaderModule shader = vk::loadShader(context, planned.shaders.front());
   simulation.pipeline = vk::createComputePipeline(context, simulation.layout, shader, constants);
@@ -63,8 +67,8 @@ Simulation createSimulation(const vk::Context& context, const FramePlan& plan, c
   simulation.strands = planBuffer(context, plan, "strands");
   simulation.restLengths = planBuffer(context, plan, "rest_lengths");
   simulation.restPose = planBuffer(context, plan, "rest_pose");
-  simulation.previous = planBuffer(context, plan, "previous");
-  simulation.scratch = planBuffer(context, plan, "scratch");
+  simulation.headTransforms = planBuffer(context, plan, "head_transforms");
+  simulation.maxSubsteps = uint32_t(plan.bufferBytes("head_transforms") / sizeof(glm::mat4));
   simulation.colliders = planBuffer(context, plan, "colliders");
   simulation.stats = planBuffer(context, plan, "stats");
   if (simulation.strands.buffer) {
@@ -88,8 +92,8 @@ void destroySimulation(const vk::Context& context, Simulation& simulation) {
   vkDestroyPipelineLayout(context.device, simulation.layout, nullptr);
   vkDestroyDescriptorSetLayout(context.device, simulation.setLayout, nullptr);
   for (vk::Buffer* buffer : {&simulation.positions, &simulation.velocities, &simulation.tangents, &simulation.strands,
-                             &simulation.restLengths, &simulation.restPose, &simulation.previous, &simulation.scratch,
-                             &simulation.colliders, &simulation.stats})
+                             &simulation.restLengths, &simulation.restPose, &simulation.headTransforms, &simulation.colliders,
+                             &simulation.stats})
     if (buffer->buffer) vk::destroyBuffer(context, *buffer);
   simulation = Simulation{};
 }
@@ -103,14 +107,13 @@ void resetSimulation(const vk::Context& context, const Simulation& simulation, c
   vk::uploadBuffer(context, simulation.tangents, tangents.data(), bytes);
 }
 
-gpu::StepParams stepParams(const StepInput& step, uint32_t strandCount) {
-  gpu::StepParams params = {};
-  params.headTransform = glm::mat4(step.headTransform);
+gpu::FrameParams frameParams(const StepInput& step, uint32_t strandCount, uint32_t substeps) {
+  gpu::FrameParams params = {};
   params.gravityDt = glm::vec4(glm::vec3(step.gravity), float(step.dtSeconds));
   params.guards = glm::vec4(float(step.teleportMeters), step.guards ? 1.0f : 0.0f, step.guards ? 1.0f : 0.0f, 0.0f);
   params.damping = float(step.damping);
   params.strandCount = strandCount;
-  params.flags = step.writeTangents ? gpu::kStepWriteTangents | gpu::kStepWriteStats : 0;
+  params.substeps = substeps;
   params.velocityDecay = float(step.velocityDecay);
   params.stretchCompliance = float(step.stretchCompliance);
   params.bendCompliance = float(step.bendCompliance);
@@ -121,36 +124,53 @@ gpu::StepParams stepParams(const StepInput& step, uint32_t strandCount) {
 void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Simulation& simulation,
                       const std::vector<StepInput>& steps) {
   if (!simulation.pipeline || steps.empty()) return;
-  // The previous frame's step wrote and its draw read the buffers this step rewrites.
+  if (steps.size() > simulation.maxSubsteps) {
+    std::fprintf(stderr, "recordSimulation: %zu substeps, but the plan made room for %u\n", steps.size(),
+                 simulation.maxSubsteps);
+    std::abort();
+  }
+  // The previous frame's step wrote and its draw read the buffers this frame rewrites, and its step
+  // read the head transforms updated here.
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT |
                              VK_PIPELINE_STAGE_2_GEOMETRY_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
-                    VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                    VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+                    VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                    VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT,
+                    VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT |
+                        VK_ACCESS_2_TRANSFER_WRITE_BIT);
+  std::vector<glm::mat4> transforms;
+  for (const StepInput& step : steps) transforms.push_back(glm::mat4(step.headTransform));
+  vkCmdUpdateBuffer(cmd, simulation.headTransforms.buffer, 0, transforms.size() * sizeof(glm::mat4), transforms.data());
+  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                    VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, simulation.pipeline);
   // Buffers the plan left out are bound to a stand-in: the specialized shader never touches them.
   auto info = [&](const vk::Buffer& buffer) {
     return VkDescriptorBufferInfo{buffer.buffer ? buffer.buffer : simulation.positions.buffer, 0, VK_WHOLE_SIZE};
   };
-  VkDescriptorBufferInfo buffers[] = {info(simulation.positions), info(simulation.velocities), info(simulation.tangents),
-                                      info(simulation.strands),   info(simulation.restLengths), info(simulation.restPose),
-                                      info(simulation.previous),  info(simulation.scratch),     info(simulation.stats),
+  VkDescriptorBufferInfo buffers[] = {info(simulation.positions),   info(simulation.velocities),
+                                      info(simulation.tangents),    info(simulation.strands),
+                                      info(simulation.restLengths), info(simulation.restPose),
+                                      info(simulation.headTransforms), info(simulation.stats),
                                       info(simulation.colliders)};
-  uint32_t bindings[] = {gpu::kBindingPositions,   gpu::kBindingVelocities, gpu::kBindingTangents, gpu::kBindingStrands,
-                         gpu::kBindingRestLengths, gpu::kBindingRestPose,   gpu::kBindingPrevious, gpu::kBindingScratch,
-                         gpu::kBindingStats,       gpu::kBindingColliders};
-  uint32_t writeCount = simulation.colliders.buffer ? 10 : 9;
-  VkWriteDescriptorSet writes[10];
+  uint32_t bindings[] = {gpu::kBindingPositions,   gpu::kBindingVelocities, gpu::kBindingTangents,
+                         gpu::kBindingStrands,     gpu::kBindingRestLengths, gpu::kBindingRestPose,
+                         gpu::kBindingHeadTransforms, gpu::kBindingStats, gpu::kBindingColliders};
+  uint32_t writeCount = simulation.colliders.buffer ? 9 : 8;
+  VkWriteDescriptorSet writes[9];
   for (uint32_t i = 0; i < writeCount; ++i) writes[i] = vk::storageBufferWrite(bindings[i], &buffers[i]);
   context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, simulation.layout, 0, writeCount, writes);
-  for (size_t i = 0; i < steps.size(); ++i) {
-    if (i > 0) // each substep reads what the previous one wrote
-      vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                        VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
-    gpu::StepParams params = stepParams(steps[i], simulation.strandCount);
-    vkCmdPushConstants(cmd, simulation.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);
-    vkCmdDispatch(cmd, vk::groupCount(simulation.strandCount, gpu::kSimulateLocalSize), 1, 1);
+  // One dispatch for the whole frame: each invocation steps its strand through every substep.
+  uint32_t substeps = uint32_t(steps.size());
+  gpu::FrameParams params = frameParams(steps.front(), simulation.strandCount, substeps);
+  for (const StepInput& step : steps) { // frameSteps varies only the head transform
+    gpu::FrameParams other = frameParams(step, simulation.strandCount, substeps);
+    if (std::memcmp(&other, &params, sizeof(params)) != 0 || step.method != steps.front().method) {
+      std::fprintf(stderr, "recordSimulation: the substeps of one frame differ in more than the head transform\n");
+      std::abort();
+    }
   }
+  vkCmdPushConstants(cmd, simulation.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);
+  vkCmdDispatch(cmd, vk::groupCount(simulation.strandCount, gpu::kSimulateLocalSize), 1, 1);
   // The renderer's vertex and geometry shaders read positions and tangents.
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
                     VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_GEOMETRY_SHADER_BIT,

@@ -19,8 +19,7 @@ struct Simulation {
   vk::Buffer strands;
   vk::Buffer restLengths;
   vk::Buffer restPose;
-  vk::Buffer previous; // PBD and XPBD
-  vk::Buffer scratch;  // PBD Jacobi, XPBD with iterations > 1
+  vk::Buffer headTransforms; // mat4 per substep, updated in the command buffer each frame
   vk::Buffer colliders;
   vk::Buffer stats;    // diagnostics
   VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
@@ -28,6 +27,7 @@ struct Simulation {
   VkPipeline pipeline = VK_NULL_HANDLE;
   uint32_t strandCount = 0;
   uint32_t particleCount = 0;
+  uint32_t maxSubsteps = 0; // the most substeps one recorded frame may have (the head-transform buffer)
 };
 
 Simulation createSimulation(const vk::Context& context, const FramePlan& plan, const StrandSet& set,
@@ -36,12 +36,13 @@ void destroySimulation(const vk::Context& context, Simulation& simulation);
 // Restores the initial state (positions, zero velocities, tangents along the strands).
 void resetSimulation(const vk::Context& context, const Simulation& simulation, const StrandSet& set);
 
-// Records the substeps of one frame. Orders them after earlier frames' simulation and drawing, and
-// makes the results visible to the renderer's vertex and geometry shaders.
+// Records the substeps of one frame as one dispatch: they may differ only in the head transform
+// (frameSteps makes them so). Orders it after earlier frames' simulation and drawing, and makes the
+// results visible to the renderer's vertex and geometry shaders.
 void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Simulation& simulation,
                       const std::vector<StepInput>& steps);
 
-// Converts a step to the shader's push constants.
-gpu::StepParams stepParams(const StepInput& step, uint32_t strandCount);
+// The shader's push constants for a frame of `substeps` steps like `step`.
+gpu::FrameParams frameParams(const StepInput& step, uint32_t strandCount, uint32_t substeps);
 
 } // namespace hair
