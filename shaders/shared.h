@@ -25,7 +25,7 @@ SHARED_CONST kSimulateLocalSize = 64;
 // Descriptor bindings of the simulation (set 0, push descriptors).
 SHARED_CONST kBindingPositions = 0;  // vec4[particles]: xyz metres, w inverse mass (0 = pinned)
 SHARED_CONST kBindingVelocities = 1; // vec4[particles]: xyz stored DFTL velocity m/s, w unused
-SHARED_CONST kBindingTangents = 2;   // vec4[particles]: xyz unit tangent root to tip, w unused
+SHARED_CONST kBindingTangents = 2;   // uint[particles]: unit tangent root to tip, packUnitVector (safe_math.glsl)
 SHARED_CONST kBindingStrands = 3;    // Strand[strands]
 SHARED_CONST kBindingRestLengths = 4; // float[particles]: rest length of the segment ending here
 SHARED_CONST kBindingColliders = 5;   // vec4[colliders]: xyz centre in head space, w radius (metres)

@@ -31,7 +31,7 @@ layout(constant_id = 7) const uint kMaxParticles = 16; // kSpecMaxParticles: the
 
 layout(std430, binding = kBindingPositions) buffer Positions { vec4 positions[]; };
 layout(std430, binding = kBindingVelocities) buffer Velocities { vec4 velocities[]; };
-layout(std430, binding = kBindingTangents) writeonly buffer Tangents { vec4 tangents[]; };
+layout(std430, binding = kBindingTangents) writeonly buffer Tangents { uint tangents[]; }; // packUnitVector
 layout(std430, binding = kBindingStrands) readonly buffer Strands { Strand strands[]; };
 layout(std430, binding = kBindingRestLengths) readonly buffer RestLengths { float restLengths[]; };
 layout(std430, binding = kBindingRestPose) readonly buffer RestPose { vec4 restPose[]; };

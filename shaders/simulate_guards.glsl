@@ -14,7 +14,7 @@ void writeTangents(uint first, uint count, vec3 fallback) {
   for (uint i = 0; i < count; ++i) {
     vec3 next = x[min(i + 1, count - 1)].xyz;
     vec3 tangent = safeNormalize(next - previousPosition, fallback);
-    tangents[first + i] = vec4(tangent, 0.0);
+    tangents[first + i] = packUnitVector(tangent);
     fallback = tangent;
     previousPosition = current;
     current = next;

@@ -5,7 +5,7 @@
 #include "shared.h"
 
 layout(std430, binding = kBindingRenderPositions) readonly buffer Positions { vec4 positions[]; };
-layout(std430, binding = kBindingRenderTangents) readonly buffer Tangents { vec4 tangents[]; };
+layout(std430, binding = kBindingRenderTangents) readonly buffer Tangents { uint tangents[]; }; // packUnitVector
 layout(std430, binding = kBindingRenderAttributes) readonly buffer Attributes {
   ParticleAttributes attributes[];
 };
@@ -15,10 +15,12 @@ layout(location = 1) out vec2 outStrandCoord; // x: strand id in [0, 1), y: dist
 
 layout(push_constant) uniform Push { DrawParams draw; };
 
+#include "safe_math.glsl"
+
 void main() {
   uint particle = gl_VertexIndex;
   gl_Position = vec4(positions[particle].xyz, 1.0);
-  outTangent = tangents[particle].xyz;
+  outTangent = unpackUnitVector(tangents[particle]);
   ParticleAttributes particleAttributes = attributes[particle];
   outStrandCoord = vec2((float(particleAttributes.strandIndex) + 0.5) / draw.widthCount.z, particleAttributes.rootDistance);
 }

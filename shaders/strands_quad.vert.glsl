@@ -7,7 +7,7 @@
 #include "shared.h"
 
 layout(std430, binding = kBindingRenderPositions) readonly buffer Positions { vec4 positions[]; };
-layout(std430, binding = kBindingRenderTangents) readonly buffer Tangents { vec4 tangents[]; };
+layout(std430, binding = kBindingRenderTangents) readonly buffer Tangents { uint tangents[]; }; // packUnitVector
 layout(std430, binding = kBindingRenderAttributes) readonly buffer Attributes { ParticleAttributes attributes[]; };
 layout(std430, binding = kBindingRenderSegments) readonly buffer Segments { uint segmentParticles[]; };
 
@@ -22,7 +22,7 @@ void main() {
   uint particle = end == 0 ? first : second;
   vec3 segmentDirection = safeNormalize(positions[second].xyz - positions[first].xyz, vec3(0.0, -1.0, 0.0));
   ParticleAttributes particleAttributes = attributes[particle];
-  QuadCorner quad = quadCorner(positions[particle].xyz, tangents[particle].xyz, segmentDirection,
+  QuadCorner quad = quadCorner(positions[particle].xyz, unpackUnitVector(tangents[particle]), segmentDirection,
                                particleAttributes.rootDistance, corner & 1);
   gl_Position = quad.clip;
   outTangent = quad.tangent;

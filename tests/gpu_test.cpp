@@ -42,12 +42,12 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
       hair::ReferenceState reference;
       reference.positions = toDouble(downloadVec4(context, simulation.positions));
       reference.velocities = toDouble(downloadVec4(context, simulation.velocities));
-      reference.tangents = toDouble(downloadVec4(context, simulation.tangents));
+      reference.tangents = toDouble(downloadTangents(context, simulation.tangents));
       std::vector<hair::StepInput> steps = hair::frameSteps(scene, frame);
       stepOnGpu(context, simulation, steps);
       for (const hair::StepInput& step : steps) hair::referenceStep(reference, set, step, scene.colliders);
       std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
-      std::vector<glm::vec4> tangents = downloadVec4(context, simulation.tangents);
+      std::vector<glm::vec4> tangents = downloadTangents(context, simulation.tangents);
       for (size_t i = 0; i < positions.size(); ++i) {
         worstPosition = std::max(worstPosition, glm::length(glm::dvec3(positions[i]) - reference.positions[i]));
         worstTangent = std::max(worstTangent, glm::length(glm::dvec3(tangents[i]) - reference.tangents[i]));

@@ -2,6 +2,7 @@
 #include "support.h"
 
 #include "hair/textures.h"
+#include "hair/unit_vector.h"
 #include "stats.h"
 
 #include <cmath>
@@ -25,6 +26,31 @@ double referencePendulumPeriod(double length, double angle, uint32_t substeps) {
 // A one-segment strand is a simple pendulum. FTL's projection loses a little energy each step, so
 // the amplitude decays and the period shortens with it: a first-order error in the step. At 16
 // substeps of a 60 Hz frame (960 Hz) it is within 0.5%, and halving the step shrinks it.
+// The packed tangent: every direction, the axes and the octahedron's folds included, comes back
+// within 1e-4 rad (16-bit snorms on the octahedral map: the worst seen is 6.4e-5 rad).
+TEST(UnitVector, PackedTangentsRoundTripWithin1e4Radians) {
+  std::vector<glm::vec3> directions = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1},
+                                       glm::normalize(glm::vec3(1, 1, -1)), glm::normalize(glm::vec3(-1, -1, -1e-7f))};
+  uint32_t seed = 12345;
+  auto uniform = [&seed] {
+    seed = seed * 1664525u + 1013904223u;
+    return float(seed >> 8) / float(1u << 24) * 2.0f - 1.0f;
+  };
+  for (int i = 0; i < 100000; ++i) {
+    glm::vec3 d(uniform(), uniform(), uniform());
+    if (glm::length(d) > 1e-3f) directions.push_back(glm::normalize(d));
+  }
+  double worst = 0.0;
+  for (const glm::vec3& d : directions) {
+    glm::dvec3 back = glm::dvec3(hair::unpackUnitVector(hair::packUnitVector(d)));
+    double angle = std::atan2(glm::length(glm::cross(back, glm::dvec3(d))), glm::dot(back, glm::dvec3(d))); // acos is ill-conditioned here
+    worst = std::max(worst, angle);
+    EXPECT_NEAR(glm::length(back), 1.0, 1e-6);
+  }
+  EXPECT_LT(worst, 1e-4);
+  std::printf("packed unit vectors: worst round-trip angle %.3g rad over %zu directions\n", worst, directions.size());
+}
+
 TEST(Reference, OneSegmentStrandSwingsWithThePendulumPeriod) {
   const double length = 0.2, angle = glm::radians(30.0);
   double exact = exactPendulumPeriod(length, 9.81, angle);

@@ -130,21 +130,19 @@ TEST(FramePlan, DefaultSceneHasCollisionTheHeadSphereAndBothLobes) {
   EXPECT_EQ(plan.pipeline("strands")->constants, (std::vector<std::pair<std::string, uint32_t>>{{"secondary_lobe", 1}}));
 }
 
-// Memory per particle, from the plan: DFTL needs positions, tangents, velocities (16 B each), the
-// rest pose (16), the rest length (4) and the render attributes (8): 76 B; PBD adds the previous
-// positions (16), Jacobi its scratch (16).
+// Memory per particle, from the plan: 64 B for every solver.
 TEST(FramePlan, ReportsTheMemoryPerParticle) {
   hair::Scene scene = hair::defaultScene();
-  // Positions, velocities and tangents (vec4), rest lengths (float), the rest pose (vec4) and the
-  // renderer's attributes (8 B). Every solver keeps its working arrays (previous positions, XPBD
+  // Positions and velocities (vec4), tangents (one packed uint), rest lengths (float), the rest pose
+  // (vec4) and the renderer's attributes (8 B). Every solver keeps its working arrays (previous positions, XPBD
   // multipliers, Jacobi sums) in the invocation for the frame, so none adds a buffer.
   for (hair::SolverMethod method : {hair::SolverMethod::Dftl, hair::SolverMethod::PbdGaussSeidel,
                                     hair::SolverMethod::PbdJacobi, hair::SolverMethod::Xpbd}) {
     scene.solver.method = method;
-    EXPECT_EQ(hair::planToJson(planFor(scene))["bytes_per_particle"], 76.0) << hair::solverName(method);
+    EXPECT_EQ(hair::planToJson(planFor(scene))["bytes_per_particle"], 64.0) << hair::solverName(method);
   }
   scene.solver.simulate = false; // static: positions, tangents and attributes only
-  EXPECT_EQ(hair::planToJson(planFor(scene))["bytes_per_particle"], 40.0);
+  EXPECT_EQ(hair::planToJson(planFor(scene))["bytes_per_particle"], 28.0);
 }
 
 TEST(FramePlan, NoColliderMeansNoCollisionCodeAndNoColliderBuffer) {

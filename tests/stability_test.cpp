@@ -92,12 +92,12 @@ RunResult runScene(const vk::Context& context, const hair::Scene& scene, const h
     std::vector<glm::dvec3> positions = toDouble(raw);
     result.maxStretch = std::max(result.maxStretch, maxStretch(positions, set));
     result.nonFinite += nonFiniteCount(raw) + nonFiniteCount(downloadVec4(context, simulation.velocities)) +
-                        nonFiniteCount(downloadVec4(context, simulation.tangents));
+                        nonFiniteCount(downloadTangents(context, simulation.tangents));
     result.maxSpeed = std::max(result.maxSpeed, hair::maxRealizedSpeed(previous, positions, scene.solver.frameSeconds));
     previous = positions;
   }
   result.final = previous;
-  result.finalTangents = downloadVec4(context, simulation.tangents);
+  result.finalTangents = downloadTangents(context, simulation.tangents);
   hair::destroySimulation(context, simulation);
   return result;
 }
@@ -440,7 +440,7 @@ TEST_F(Stability, StrandsStartingInsideAColliderArePushedOut) {
     for (uint64_t frame = 0; frame < 30; ++frame) {
       stepOnGpu(context, simulation, hair::frameSteps(scene, frame));
       std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
-      nonFinite += nonFiniteCount(positions) + nonFiniteCount(downloadVec4(context, simulation.tangents)) +
+      nonFinite += nonFiniteCount(positions) + nonFiniteCount(downloadTangents(context, simulation.tangents)) +
                    nonFiniteCount(downloadVec4(context, simulation.velocities));
       stretch = std::max(stretch, maxStretch(toDouble(positions), set));
       double depth = deepestPenetration(positions, scene.colliders, glm::dmat4(1.0));
@@ -755,14 +755,14 @@ TEST_F(Stability, BadTimeStepsAreRejectedAndSkipped) {
     stepFrames(context, simulation, scene, 0, 5);
     std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
     std::vector<glm::vec4> velocities = downloadVec4(context, simulation.velocities);
-    std::vector<glm::vec4> tangents = downloadVec4(context, simulation.tangents);
+    std::vector<glm::vec4> tangents = downloadTangents(context, simulation.tangents);
     for (double dt : {0.0, -1.0, kNaN}) {
       std::vector<hair::StepInput> steps = hair::frameSteps(scene, 5);
       for (hair::StepInput& step : steps) step.dtSeconds = dt;
       stepOnGpu(context, simulation, steps);
       EXPECT_EQ(downloadVec4(context, simulation.positions), positions) << name(method) << " dt " << dt;
       EXPECT_EQ(downloadVec4(context, simulation.velocities), velocities) << name(method) << " dt " << dt;
-      EXPECT_EQ(downloadVec4(context, simulation.tangents), tangents) << name(method) << " dt " << dt;
+      EXPECT_EQ(downloadTangents(context, simulation.tangents), tangents) << name(method) << " dt " << dt;
       hair::ReferenceState reference;
       reference.positions = toDouble(positions);
       reference.velocities = toDouble(velocities);

@@ -1,6 +1,8 @@
 // Test helpers.
 #include "support.h"
 
+#include "hair/unit_vector.h"
+
 #include "vk/check.h"
 #include "vk/resources.h"
 
@@ -51,6 +53,15 @@ std::vector<glm::vec4> downloadVec4(const vk::Context& context, const vk::Buffer
   std::vector<uint8_t> bytes = vk::downloadBuffer(context, buffer);
   std::vector<glm::vec4> values(bytes.size() / sizeof(glm::vec4));
   std::memcpy(values.data(), bytes.data(), values.size() * sizeof(glm::vec4));
+  return values;
+}
+
+std::vector<glm::vec4> downloadTangents(const vk::Context& context, const vk::Buffer& buffer) {
+  std::vector<uint8_t> bytes = vk::downloadBuffer(context, buffer);
+  std::vector<uint32_t> packed(bytes.size() / sizeof(uint32_t));
+  std::memcpy(packed.data(), bytes.data(), packed.size() * sizeof(uint32_t));
+  std::vector<glm::vec4> values;
+  for (uint32_t p : packed) values.push_back(glm::vec4(hair::unpackUnitVector(p), 0.0f));
   return values;
 }
 

@@ -30,6 +30,8 @@ hair::Simulation simulationFor(const vk::Context& context, const hair::Scene& sc
 void stepOnGpu(const vk::Context& context, const hair::Simulation& simulation,
                const std::vector<hair::StepInput>& steps);
 std::vector<glm::vec4> downloadVec4(const vk::Context& context, const vk::Buffer& buffer);
+// The packed tangent buffer, unpacked (w = 0).
+std::vector<glm::vec4> downloadTangents(const vk::Context& context, const vk::Buffer& buffer);
 
 // Largest |segment length / rest length - 1| over every segment with a rest length (infinite
 // when a segment is not finite).

@@ -131,7 +131,7 @@ FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& hea
 
   uint64_t particles = plan.particleCount;
   plan.buffers.push_back({"positions", particles * sizeof(glm::vec4), true});
-  plan.buffers.push_back({"tangents", particles * sizeof(glm::vec4), true});
+  plan.buffers.push_back({"tangents", particles * sizeof(uint32_t), true}); // packed unit vectors
   if (plan.simulate) planSimulation(plan);
   planRendering(scene, plan, samples);
   for (BufferPlan& buffer : plan.buffers)

@@ -1,6 +1,8 @@
 // GPU simulation set-up and recording.
 #include "simulation.h"
 
+#include "unit_vector.h"
+
 #include "../vk/check.h"
 
 #include <cstdio>
@@ -10,14 +12,14 @@
 namespace hair {
 namespace {
 
-std::vector<glm::vec4> initialTangents(const StrandSet& set) {
-  std::vector<glm::vec4> tangents(set.particleCount(), glm::vec4(0.0f));
+std::vector<uint32_t> initialTangents(const StrandSet& set) {
+  std::vector<uint32_t> tangents(set.particleCount(), 0);
   for (const gpu::Strand& strand : set.strands)
     for (uint32_t i = 0; i < strand.particleCount; ++i) {
       uint32_t a = strand.firstParticle + (i > 0 ? i - 1 : 0);
       uint32_t b = strand.firstParticle + std::min(i + 1, strand.particleCount - 1);
       glm::vec3 d = glm::vec3(set.positions[b] - set.positions[a]);
-      tangents[strand.firstParticle + i] = glm::vec4(glm::length(d) > 0 ? glm::normalize(d) : glm::vec3(strand.directionLocal), 0.0f);
+      tangents[strand.firstParticle + i] = packUnitVector(glm::length(d) > 0 ? glm::normalize(d) : glm::vec3(strand.directionLocal));
     }
   return tangents;
 }
@@ -103,8 +105,8 @@ void resetSimulation(const vk::Context& context, const Simulation& simulation, c
   std::vector<glm::vec4> zeros(set.positions.size(), glm::vec4(0.0f));
   vk::uploadBuffer(context, simulation.positions, set.positions.data(), bytes);
   if (simulation.velocities.buffer) vk::uploadBuffer(context, simulation.velocities, zeros.data(), bytes);
-  std::vector<glm::vec4> tangents = initialTangents(set);
-  vk::uploadBuffer(context, simulation.tangents, tangents.data(), bytes);
+  std::vector<uint32_t> tangents = initialTangents(set);
+  vk::uploadBuffer(context, simulation.tangents, tangents.data(), tangents.size() * sizeof(uint32_t));
 }
 
 gpu::FrameParams frameParams(const StepInput& step, uint32_t strandCount, uint32_t substeps) {
