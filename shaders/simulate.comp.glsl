@@ -33,10 +33,12 @@ layout(std430, binding = kBindingPositions) buffer Positions { vec4 positions[];
 layout(std430, binding = kBindingVelocities) buffer Velocities { vec4 velocities[]; };
 layout(std430, binding = kBindingTangents) writeonly buffer Tangents { uint tangents[]; }; // packUnitVector
 layout(std430, binding = kBindingStrands) readonly buffer Strands { Strand strands[]; };
-layout(std430, binding = kBindingRestLengths) readonly buffer RestLengths { float restLengths[]; };
 layout(std430, binding = kBindingRestPose) readonly buffer RestPose { vec4 restPose[]; };
 layout(std430, binding = kBindingHeadTransforms) readonly buffer HeadTransforms { mat4 headTransforms[]; };
 layout(std430, binding = kBindingStats) writeonly buffer Stats { StrandStats stats[]; };
+layout(binding = kBindingPositionsIn) uniform samplerBuffer positionsIn;   // the positions, for reading
+layout(binding = kBindingVelocitiesIn) uniform samplerBuffer velocitiesIn; // the velocities, for reading
+layout(binding = kBindingRestLengths) uniform samplerBuffer restLengths;
 #ifdef COLLIDERS // the simulate_colliders.comp variant; without it there is no collision code or buffer
 layout(constant_id = 1) const uint kColliderCount = 1; // kSpecColliderCount
 layout(std430, binding = kBindingColliders) readonly buffer Colliders { vec4 colliders[]; };
@@ -127,9 +129,9 @@ void main() {
   if (count == 0 || !(frame.gravityDt.w > 0.0)) return; // dt is validated on input; never divide by a bad one
 
   for (uint i = 0; i < count; ++i) {
-    x[i] = positions[first + i];
-    v[i] = velocities[first + i].xyz;
-    restLength[i] = restLengths[first + i];
+    x[i] = texelFetch(positionsIn, int(first + i));
+    v[i] = texelFetch(velocitiesIn, int(first + i)).xyz;
+    restLength[i] = texelFetch(restLengths, int(first + i)).x;
   }
   if (kPbd && kBending)
     for (uint i = 2; i < count; ++i) bendRest[i] = distance(restPose[first + i].xyz, restPose[first + i - 2].xyz);

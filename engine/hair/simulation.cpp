@@ -19,24 +19,37 @@ std::vector<uint32_t> initialTangents(const StrandSet& set) {
       uint32_t a = strand.firstParticle + (i > 0 ? i - 1 : 0);
       uint32_t b = strand.firstParticle + std::min(i + 1, strand.particleCount - 1);
       glm::vec3 d = glm::vec3(set.positions[b] - set.positions[a]);
-      tangents[strand.firstParticle + i] = packUnitVector(glm::length(d) > 0 ? glm::normalize(d) : glm::vec3(strand.directionLocal));
+      tangents[strand.firstParticle + i] =
+          packUnitVector(glm::length(d) > 0 ? glm::normalize(d) : glm::vec3(strand.directionLocal));
     }
   return tangents;
 }
 
-
-
 vk::Buffer planBuffer(const vk::Context& context, const FramePlan& plan, const char* name) {
   if (!plan.hasBuffer(name)) return vk::Buffer{};
-  return vk::createDeviceBuffer(context, plan.bufferBytes(name), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  return vk::createDeviceBuffer(context, plan.bufferBytes(name),
+                                VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
+}
+
+VkBufferView texelView(const vk::Context& context, const vk::Buffer& buffer, VkFormat format) {
+  if (!buffer.buffer) return VK_NULL_HANDLE;
+  VkBufferViewCreateInfo info = {VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+  info.buffer = buffer.buffer;
+  info.format = format;
+  info.range = VK_WHOLE_SIZE;
+  VkBufferView view = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateBufferView(context.device, &info, nullptr, &view));
+  return view;
 }
 
 void createPipeline(const vk::Context& context, const FramePlan& plan, Simulation& simulation) {
   VkShaderStageFlags compute = VK_SHADER_STAGE_COMPUTE_BIT;
   std::vector<vk::DescriptorBinding> bindings;
   for (uint32_t binding : {gpu::kBindingPositions, gpu::kBindingVelocities, gpu::kBindingTangents, gpu::kBindingStrands,
-                           gpu::kBindingRestLengths, gpu::kBindingRestPose, gpu::kBindingHeadTransforms, gpu::kBindingStats})
+                           gpu::kBindingRestPose, gpu::kBindingHeadTransforms, gpu::kBindingStats})
     bindings.push_back({binding, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute});
+  for (uint32_t binding : {gpu::kBindingPositionsIn, gpu::kBindingVelocitiesIn, gpu::kBindingRestLengths})
+    bindings.push_back({binding, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, compute});
   if (plan.colliderCount > 0) bindings.push_back({gpu::kBindingColliders, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute});
   simulation.setLayout = vk::createPushDescriptorLayout(context, bindings);
   simulation.layout = vk::createPipelineLayout(context, simulation.setLayout, compute, sizeof(gpu::FrameParams));
@@ -85,17 +98,24 @@ Simulation createSimulation(const vk::Context& context, const FramePlan& plan, c
     vk::uploadBuffer(context, simulation.colliders, spheres.data(), spheres.size() * sizeof(glm::vec4));
   }
   resetSimulation(context, simulation, set);
-  if (plan.simulate) createPipeline(context, plan, simulation);
+  if (plan.simulate) {
+    simulation.positionsView = texelView(context, simulation.positions, VK_FORMAT_R32G32B32A32_SFLOAT);
+    simulation.velocitiesView = texelView(context, simulation.velocities, VK_FORMAT_R32G32B32A32_SFLOAT);
+    simulation.restLengthsView = texelView(context, simulation.restLengths, VK_FORMAT_R32_SFLOAT);
+    createPipeline(context, plan, simulation);
+  }
   return simulation;
 }
 
 void destroySimulation(const vk::Context& context, Simulation& simulation) {
   vkDestroyPipeline(context.device, simulation.pipeline, nullptr);
+  for (VkBufferView view : {simulation.positionsView, simulation.velocitiesView, simulation.restLengthsView})
+    vkDestroyBufferView(context.device, view, nullptr);
   vkDestroyPipelineLayout(context.device, simulation.layout, nullptr);
   vkDestroyDescriptorSetLayout(context.device, simulation.setLayout, nullptr);
   for (vk::Buffer* buffer : {&simulation.positions, &simulation.velocities, &simulation.tangents, &simulation.strands,
-                             &simulation.restLengths, &simulation.restPose, &simulation.headTransforms, &simulation.colliders,
-                             &simulation.stats})
+                             &simulation.restLengths, &simulation.restPose, &simulation.headTransforms,
+                             &simulation.colliders, &simulation.stats})
     if (buffer->buffer) vk::destroyBuffer(context, *buffer);
   simulation = Simulation{};
 }
@@ -133,14 +153,16 @@ void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Sim
   }
   // The previous frame's step wrote and its draw read the buffers this frame rewrites, and its step
   // read the head transforms updated here.
-  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT |
-                             VK_PIPELINE_STAGE_2_GEOMETRY_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
+  vk::memoryBarrier(cmd,
+                    VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT |
+                        VK_PIPELINE_STAGE_2_GEOMETRY_SHADER_BIT | VK_PIPELINE_STAGE_2_COPY_BIT,
                     VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
                     VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT,
-                    VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT |
-                        VK_ACCESS_2_TRANSFER_WRITE_BIT);
+                    VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_SAMPLED_READ_BIT |
+                        VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT | VK_ACCESS_2_TRANSFER_WRITE_BIT);
   std::vector<glm::mat4> transforms;
-  for (const StepInput& step : steps) transforms.push_back(glm::mat4(step.headTransform));
+  for (const StepInput& step : steps)
+    transforms.push_back(glm::mat4(step.headTransform));
   vkCmdUpdateBuffer(cmd, simulation.headTransforms.buffer, 0, transforms.size() * sizeof(glm::mat4), transforms.data());
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
                     VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
@@ -149,17 +171,28 @@ void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Sim
   auto info = [&](const vk::Buffer& buffer) {
     return VkDescriptorBufferInfo{buffer.buffer ? buffer.buffer : simulation.positions.buffer, 0, VK_WHOLE_SIZE};
   };
-  VkDescriptorBufferInfo buffers[] = {info(simulation.positions),   info(simulation.velocities),
-                                      info(simulation.tangents),    info(simulation.strands),
-                                      info(simulation.restLengths), info(simulation.restPose),
-                                      info(simulation.headTransforms), info(simulation.stats),
-                                      info(simulation.colliders)};
-  uint32_t bindings[] = {gpu::kBindingPositions,   gpu::kBindingVelocities, gpu::kBindingTangents,
-                         gpu::kBindingStrands,     gpu::kBindingRestLengths, gpu::kBindingRestPose,
-                         gpu::kBindingHeadTransforms, gpu::kBindingStats, gpu::kBindingColliders};
-  uint32_t writeCount = simulation.colliders.buffer ? 9 : 8;
-  VkWriteDescriptorSet writes[9];
-  for (uint32_t i = 0; i < writeCount; ++i) writes[i] = vk::storageBufferWrite(bindings[i], &buffers[i]);
+  VkDescriptorBufferInfo buffers[] = {info(simulation.positions), info(simulation.velocities),
+                                      info(simulation.tangents),  info(simulation.strands),
+                                      info(simulation.restPose),  info(simulation.headTransforms),
+                                      info(simulation.stats),     info(simulation.colliders)};
+  uint32_t bindings[] = {gpu::kBindingPositions, gpu::kBindingVelocities, gpu::kBindingTangents,
+                         gpu::kBindingStrands,   gpu::kBindingRestPose,   gpu::kBindingHeadTransforms,
+                         gpu::kBindingStats,     gpu::kBindingColliders};
+  uint32_t bufferCount = simulation.colliders.buffer ? 8 : 7;
+  VkWriteDescriptorSet writes[11];
+  for (uint32_t i = 0; i < bufferCount; ++i)
+    writes[i] = vk::storageBufferWrite(bindings[i], &buffers[i]);
+  VkBufferView views[] = {simulation.positionsView, simulation.velocitiesView, simulation.restLengthsView};
+  uint32_t viewBindings[] = {gpu::kBindingPositionsIn, gpu::kBindingVelocitiesIn, gpu::kBindingRestLengths};
+  uint32_t writeCount = bufferCount;
+  for (uint32_t i = 0; i < 3; ++i) {
+    VkWriteDescriptorSet& write = writes[writeCount++];
+    write = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
+    write.dstBinding = viewBindings[i];
+    write.descriptorCount = 1;
+    write.descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+    write.pTexelBufferView = &views[i];
+  }
   context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, simulation.layout, 0, writeCount, writes);
   // One dispatch for the whole frame: each invocation steps its strand through every substep.
   uint32_t substeps = uint32_t(steps.size());

@@ -21,7 +21,9 @@ struct Simulation {
   vk::Buffer restPose;
   vk::Buffer headTransforms; // mat4 per substep, updated in the command buffer each frame
   vk::Buffer colliders;
-  vk::Buffer stats;    // diagnostics
+  vk::Buffer stats; // diagnostics
+  // Texel views the simulation reads through (shared.h: kBindingPositionsIn and the rest lengths).
+  VkBufferView positionsView = VK_NULL_HANDLE, velocitiesView = VK_NULL_HANDLE, restLengthsView = VK_NULL_HANDLE;
   VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
   VkPipelineLayout layout = VK_NULL_HANDLE;
   VkPipeline pipeline = VK_NULL_HANDLE;

@@ -9,7 +9,9 @@
 
 namespace hair {
 
-inline glm::vec2 signNotZero(glm::vec2 v) { return {v.x >= 0.0f ? 1.0f : -1.0f, v.y >= 0.0f ? 1.0f : -1.0f}; }
+inline glm::vec2 signNotZero(glm::vec2 v) {
+  return {v.x >= 0.0f ? 1.0f : -1.0f, v.y >= 0.0f ? 1.0f : -1.0f};
+}
 
 inline uint32_t packUnitVector(glm::vec3 n) {
   glm::vec2 p = glm::vec2(n.x, n.y) / (std::abs(n.x) + std::abs(n.y) + std::abs(n.z));

@@ -136,6 +136,12 @@ bool fitsDevice(const vk::Context& context, const hair::FramePlan& plan, std::st
       return false;
     }
   }
+  uint64_t texels = context.properties.limits.maxTexelBufferElements; // the simulation reads through texel views
+  if (plan.simulate && plan.particleCount > texels) {
+    error = "the scene has " + std::to_string(plan.particleCount) + " particles, more than the device's largest texel buffer (" +
+            std::to_string(texels) + " elements)";
+    return false;
+  }
   for (const hair::BufferPlan& image : plan.images) total += image.bytes;
   if (total > heap / 10 * 9) {
     error = "the scene needs " + std::to_string(total >> 20) + " MiB of GPU memory, more than 90% of the device's " +
