@@ -17,8 +17,8 @@ using namespace test;
 void expectUsageError(const std::string& arguments, const std::string& message) {
   CommandResult result = runStrands(arguments);
   EXPECT_EQ(result.status, 2) << arguments << "\n" << result.output;
-  EXPECT_NE(result.output.find(message), std::string::npos) << arguments << "\nexpected: " << message
-                                                            << "\ngot: " << result.output;
+  EXPECT_NE(result.output.find(message), std::string::npos)
+      << arguments << "\nexpected: " << message << "\ngot: " << result.output;
 }
 
 TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
@@ -33,7 +33,8 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
   expectUsageError("render --damping 1.5", "strands render: --damping: must be at least 0 and at most 1 (got '1.5')");
   expectUsageError("render --dt 0", "strands render: --dt: must be greater than 0 and at most 1 (got '0')");
   expectUsageError("render --dt nan", "strands render: --dt: must be a finite number (got 'nan')");
-  expectUsageError("render --gravity 0,inf,0", "strands render: --gravity: component 2 must be a finite number (got 'inf')");
+  expectUsageError("render --gravity 0,inf,0",
+                   "strands render: --gravity: component 2 must be a finite number (got 'inf')");
   expectUsageError("render --gravity 1,2", "strands render: --gravity: must be three numbers x,y,z (got '1,2')");
   expectUsageError("render --particles 1", "strands render: --particles: must be an integer from 2 to 4096 (got '1')");
   expectUsageError("render --strands 40000000 --particles 16",
@@ -41,8 +42,7 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
   expectUsageError("render --device 99 --frames 1", "strands render: --device: no device 99");
   expectUsageError("plan --scene '" STRANDS_SCENE_DIR "/sintel.json' --strands 10",
                    "strands plan: --strands: the scene's strands come from a file (strands.source is \"file\")");
-  expectUsageError("render --width 16384 --height 16384 --strands 10 --frames 1",
-                   "strands render: the scene needs");
+  expectUsageError("render --width 16384 --height 16384 --strands 10 --frames 1", "strands render: the scene needs");
   expectUsageError("plan --scene /no/such.json", "strands plan: /no/such.json: cannot open the scene file");
 }
 
@@ -65,7 +65,8 @@ TEST(Cli, BenchWritesMedianAndP95PerPass) {
   std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/bench.json";
   std::remove(path.c_str());
   CommandResult result = runStrands("bench --validate --diagnostics --frames 6 --warmup 2 --strands 300 --width 160 "
-                                    "--height 90 --json '" + path + "'");
+                                    "--height 90 --json '" +
+                                    path + "'");
   ASSERT_EQ(result.status, 0) << result.output;
   std::ifstream file(path);
   nlohmann::json json = nlohmann::json::parse(file);
@@ -95,7 +96,8 @@ TEST(Cli, BenchWritesMedianAndP95PerPass) {
 TEST(Cli, BenchTimesTheCpuBaseline) {
   std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/bench_cpu.json";
   CommandResult result = runStrands("bench --cpu-baseline --frames 4 --warmup 1 --strands 200 --width 64 --height 64 "
-                                    "--json '" + path + "'");
+                                    "--json '" +
+                                    path + "'");
   ASSERT_EQ(result.status, 0) << result.output;
   std::ifstream file(path);
   nlohmann::json cpu = nlohmann::json::parse(file)["cpu_baseline"];
@@ -131,14 +133,20 @@ TEST(Cli, BenchSweepWritesTheStableJson) {
   vk::Rgba8Image plot;
   std::string error;
   EXPECT_TRUE(vk::readPng(stem + "_simulation.png", plot, error)) << error;
-  ASSERT_EQ(sweep["rendering"].size(), 4u);
-  for (const auto& row : sweep["rendering"])
-    for (const char* key : {"strands", "width", "height", "median_ms", "p95_ms", "particles_per_second", "bandwidth_fraction"})
-      EXPECT_TRUE(row.contains(key)) << key;
+  ASSERT_EQ(sweep["rendering"].size(), 4u); // quick: 1k strands x 2 resolutions x 2 expansions
+  std::map<std::string, int> expansions;
+  for (const auto& row : sweep["rendering"]) {
+    for (const char* key : {"strands", "width", "height", "expansion", "median_ms", "p95_ms", "particles_per_second",
+                            "bandwidth_fraction"})
+      ASSERT_TRUE(row.contains(key)) << key;
+    ++expansions[row["expansion"].get<std::string>()];
+  }
+  EXPECT_EQ(expansions, (std::map<std::string, int>{{"geometry", 2}, {"vertex", 2}}));
 }
 
 TEST(Cli, ViewPresentsFramesInARealWindowWithoutValidationMessages) {
-  CommandResult result = runStrandsUnderXvfb("view --validate --diagnostics --frames 12 --strands 400 --width 320 --height 240");
+  CommandResult result =
+      runStrandsUnderXvfb("view --validate --diagnostics --frames 12 --strands 400 --width 320 --height 240");
   if (result.status == -1) GTEST_SKIP() << "xvfb-run is not installed (third_party/install-deps.sh installs it)";
   EXPECT_EQ(result.status, 0) << result.output;
   EXPECT_NE(result.output.find("presented 12 frames"), std::string::npos) << result.output;
@@ -176,7 +184,8 @@ TEST(Study, QuickGridWritesConsistentReports) {
   }
   std::ifstream csv(dir + "/study.csv");
   size_t lines = 0;
-  for (std::string line; std::getline(csv, line);) ++lines;
+  for (std::string line; std::getline(csv, line);)
+    ++lines;
   EXPECT_EQ(lines, 106u); // a header and a row per run
   for (const char* plot : {"pendulum_gpu_ms.png", "chain_drop_projections.png", "driven_root_gpu_ms.png"}) {
     vk::Rgba8Image image;

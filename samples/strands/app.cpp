@@ -28,7 +28,8 @@ void createFrames(App& app) {
     VK_CHECK(vkCreateFence(app.context.device, &fenceInfo, nullptr, &frame.fence));
     frame.timestamps = vk::createTimestampPool(app.context, 4);
     if (app.simulation.stats.buffer)
-      frame.statsReadback = vk::createHostBuffer(app.context, app.simulation.stats.size, VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+      frame.statsReadback =
+          vk::createHostBuffer(app.context, app.simulation.stats.size, VK_BUFFER_USAGE_TRANSFER_DST_BIT);
   }
 }
 
@@ -138,11 +139,12 @@ bool fitsDevice(const vk::Context& context, const hair::FramePlan& plan, std::st
   }
   uint64_t texels = context.properties.limits.maxTexelBufferElements; // the simulation reads through texel views
   if (plan.simulate && plan.particleCount > texels) {
-    error = "the scene has " + std::to_string(plan.particleCount) + " particles, more than the device's largest texel buffer (" +
-            std::to_string(texels) + " elements)";
+    error = "the scene has " + std::to_string(plan.particleCount) +
+            " particles, more than the device's largest texel buffer (" + std::to_string(texels) + " elements)";
     return false;
   }
-  for (const hair::BufferPlan& image : plan.images) total += image.bytes;
+  for (const hair::BufferPlan& image : plan.images)
+    total += image.bytes;
   if (total > heap / 10 * 9) {
     error = "the scene needs " + std::to_string(total >> 20) + " MiB of GPU memory, more than 90% of the device's " +
             std::to_string(heap >> 20) + " MiB";
@@ -165,12 +167,13 @@ Created createApp(App& app, const AppOptions& options, std::string& error) {
   app.surface = surface;
   if (!vk::createDevice(app.context, options.context, surface, error))
     return options.context.deviceIndex >= 0 ? Created::BadInput : Created::Failed;
-  // Auto: what `strands bench --expansion` measured faster. On lavapipe the geometry shader wins
-  // (default scene: 149 against 226 ms at 320x180, 380-467 against 470-487 ms at 1280x720); no
-  // other device has been measured yet, so the geometry path is the default everywhere.
+  // Auto: what `strands bench --sweep` measured faster (it times both). On lavapipe the geometry
+  // shader wins at 10k strands (645 against 688 ms at 1280x720, 392 against 459 at 640x360; at 1k
+  // strands the two are within noise); no other device has been measured yet, so the geometry path
+  // is the default everywhere.
   if (app.scene.expansion == hair::Expansion::Auto) app.scene.expansion = hair::Expansion::Geometry;
-  app.plan = hair::makePlan(app.scene, app.assets.strands, app.assets.headMesh, vk::samplesAtMost(app.context, app.scene.msaa),
-                            options.diagnostics);
+  app.plan = hair::makePlan(app.scene, app.assets.strands, app.assets.headMesh,
+                            vk::samplesAtMost(app.context, app.scene.msaa), options.diagnostics);
   app.energyFloor = energyFloor(app.scene, app.assets.strands);
   if (!fitsDevice(app.context, app.plan, error)) return Created::BadInput;
   app.simulation = hair::createSimulation(app.context, app.plan, app.assets.strands, app.scene.colliders);
@@ -211,7 +214,8 @@ void submitFrame(App& app, PerFrame& frame, const FrameRequest& request) {
                            hair::frameSteps(app.scene, app.headFrames, request.moveHead));
     if (frame.statsReadback.buffer) { // read after this frame's fence: no stall
       vk::bufferBarrier(frame.simulate, app.simulation.stats.buffer, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                        VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT);
+                        VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
+                        VK_ACCESS_2_TRANSFER_READ_BIT);
       VkBufferCopy region = {0, 0, app.simulation.stats.size};
       vkCmdCopyBuffer(frame.simulate, app.simulation.stats.buffer, frame.statsReadback.buffer, 1, &region);
       vk::memoryBarrier(frame.simulate, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
@@ -229,8 +233,8 @@ void submitFrame(App& app, PerFrame& frame, const FrameRequest& request) {
   if (request.render) {
     const hair::Camera& camera = request.camera ? *request.camera : app.scene.camera;
     glm::dmat4 head = hair::simulationTransform(app.scene, double(app.headFrames) * app.scene.solver.frameSeconds);
-    hair::recordRender(frame.render, app.context, app.renderer, app.simulation, app.scene,
-                       sceneView(app, camera), head);
+    hair::recordRender(frame.render, app.context, app.renderer, app.simulation, app.scene, sceneView(app, camera),
+                       head);
   }
   vk::writeTimestamp(frame.render, frame.timestamps, 3, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT);
   if (request.presentImage) recordPresentBlit(frame.render, app, request);
@@ -267,15 +271,22 @@ vk::Rgba8Image renderOffscreen(App& app, uint32_t frames) {
   return vk::downloadImage(app.context, app.renderer.target.resolved);
 }
 
+CpuBaseline cpuBaseline(const App& app) {
+  return {hair::referenceInitialState(app.assets.strands), 0};
+}
+
+double cpuFrameMs(const App& app, CpuBaseline& baseline, uint32_t threads) {
+  auto start = std::chrono::steady_clock::now();
+  for (const hair::StepInput& step : hair::frameSteps(app.scene, baseline.frame++))
+    hair::referenceStep(baseline.state, app.assets.strands, step, app.scene.colliders, threads);
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
 double cpuStepMs(const App& app, uint32_t threads, uint32_t frames) {
-  hair::ReferenceState state = hair::referenceInitialState(app.assets.strands);
+  CpuBaseline baseline = cpuBaseline(app);
   std::vector<double> ms;
-  for (uint32_t frame = 0; frame < frames; ++frame) {
-    auto start = std::chrono::steady_clock::now();
-    for (const hair::StepInput& step : hair::frameSteps(app.scene, frame))
-      hair::referenceStep(state, app.assets.strands, step, app.scene.colliders, threads);
-    ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
-  }
+  for (uint32_t frame = 0; frame < frames; ++frame)
+    ms.push_back(cpuFrameMs(app, baseline, threads));
   return median(ms);
 }
 

@@ -5,6 +5,7 @@
 #pragma once
 #include "hair/assets.h"
 #include "hair/plan.h"
+#include "hair/reference.h"
 #include "hair/renderer.h"
 #include "hair/scene.h"
 #include "hair/simulation.h"
@@ -27,7 +28,7 @@ struct PerFrame {
   VkFence fence = VK_NULL_HANDLE;
   vk::TimestampPool timestamps; // 0-1 simulation, 2-3 rendering
   vk::Buffer statsReadback;     // host copy of the per-strand stats (diagnostics on)
-  bool pending = false;          // submitted, timings not read yet
+  bool pending = false;         // submitted, timings not read yet
   bool simulated = false;
   bool rendered = false;
 };
@@ -60,11 +61,11 @@ struct App {
   hair::Simulation simulation;
   hair::StrandRenderer renderer;
   PerFrame frames[kFramesInFlight];
-  uint64_t frameCount = 0;     // frames submitted
+  uint64_t frameCount = 0; // frames submitted
   uint64_t simulatedFrames = 0;
-  uint64_t headFrames = 0;     // frames the head animation has advanced
+  uint64_t headFrames = 0;       // frames the head animation has advanced
   std::vector<FrameTimes> times; // one per finished frame, in order
-  double energyFloor = 0.0;       // sum of m |g| s over free particles (s: arc length from the root)
+  double energyFloor = 0.0;      // sum of m |g| s over free particles (s: arc length from the root)
 };
 
 struct AppOptions {
@@ -105,8 +106,17 @@ void resetApp(App& app);
 // compiles at first use), the second is the image and its timing.
 vk::Rgba8Image renderOffscreen(App& app, uint32_t frames);
 
-// The CPU baseline: the median host milliseconds per frame of the same step (the double
-// reference, the shader's own algorithm) on `threads` threads, over `frames` frames from rest.
+// The CPU baseline: the same step (the double reference, the shader's own algorithm) timed on the
+// host, from rest, a frame at a time, so that a benchmark can interleave it with the GPU's frames
+// (on a shared, noisy machine both then see the same disturbances).
+struct CpuBaseline {
+  hair::ReferenceState state;
+  uint64_t frame = 0;
+};
+CpuBaseline cpuBaseline(const App& app);
+// Steps one frame on `threads` threads and returns its host milliseconds.
+double cpuFrameMs(const App& app, CpuBaseline& baseline, uint32_t threads);
+// The median of `frames` such frames.
 double cpuStepMs(const App& app, uint32_t threads, uint32_t frames);
 
 // The camera view of the scene at the app's current time.

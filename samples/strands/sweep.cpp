@@ -41,14 +41,13 @@ double probeBandwidthBytesPerSecond(const vk::Context& context) {
   return 2.0 * double(size) / median(seconds);
 }
 
-// Bytes one DFTL frame moves, counting each access of the shader once (no cache reuse): per
-// particle and substep, position and velocity read and written, the rest length read, and the
-// finiteness guard's second read of both (100 B); per frame, the tangent pass (32 B); per strand
-// and substep, its descriptor (48 B).
+// Bytes one frame moves, counting each access of the shader once at its size: an invocation holds
+// its strand through the frame's substeps, so per particle it reads the position and velocity
+// (16 B each) and the rest length (4) once and writes the position and velocity (xyz, 12 each) and
+// the packed tangent (4) once: 64 B, whatever the substep count. Per strand: its descriptor (48).
 double simulationBytesPerFrame(const App& app) {
   double particles = app.assets.strands.particleCount(), strands = app.assets.strands.strandCount();
-  double substeps = app.plan.substeps;
-  return particles * (substeps * 100.0 + 32.0) + strands * substeps * 48.0;
+  return particles * 64.0 + strands * 48.0;
 }
 
 std::vector<double> passTimes(const App& app, double FrameTimes::*field, size_t skip) {
@@ -76,34 +75,52 @@ Row runRow(const Options& options, hair::Scene scene, bool render, double bandwi
     destroyApp(app);
     return row;
   }
-  const uint32_t warmup = 3, frames = options.frames ? options.frames : 12;
+  // Simulation rows interleave the CPU baseline with the GPU frames, one frame each in turn, so that
+  // the ratio between them holds on a machine that others share.
+  const uint32_t warmup = 3, frames = options.frames ? options.frames : 24;
+  const uint32_t all = std::max(1u, std::thread::hardware_concurrency());
+  CpuBaseline one = cpuBaseline(app), every = cpuBaseline(app);
+  std::vector<double> cpuOne, cpuAll;
   for (uint32_t i = 0; i < warmup + frames; ++i) {
     FrameRequest request;
     request.render = render;
     submitFrame(app, nextFrame(app), request);
+    if (render || i < warmup) continue;
+    finishFrames(app);
+    cpuOne.push_back(cpuFrameMs(app, one, 1));
+    cpuAll.push_back(cpuFrameMs(app, every, all));
   }
   finishFrames(app);
   std::vector<double> ms = passTimes(app, render ? &FrameTimes::renderingMs : &FrameTimes::simulationMs, warmup);
   double seconds = median(ms) * 1e-3;
   uint32_t particles = app.assets.strands.particleCount();
-  row.json = {{"strands", app.assets.strands.strandCount()}, {"particles", particles},
-              {"median_ms", median(ms)}, {"p95_ms", quantile(ms, 0.95)}, {"frames", ms.size()}};
+  row.json = {{"strands", app.assets.strands.strandCount()},
+              {"particles", particles},
+              {"median_ms", median(ms)},
+              {"p95_ms", quantile(ms, 0.95)},
+              {"frames", ms.size()}};
   if (render) {
     uint64_t pixels = uint64_t(scene.width) * scene.height;
     double targetBytes = double(pixels) * 4.0 * (2.0 * app.plan.samples + 1.0); // colour + depth samples, resolve
-    row.json.update({{"width", scene.width}, {"height", scene.height}, {"msaa_samples", app.plan.samples},
+    row.json.update({{"width", scene.width},
+                     {"height", scene.height},
+                     {"msaa_samples", app.plan.samples},
+                     {"expansion", app.plan.expansion == hair::Expansion::Vertex ? "vertex" : "geometry"},
                      {"particles_per_second", particles / seconds},
                      {"bytes_per_second", targetBytes / seconds},
                      {"bandwidth_fraction", targetBytes / seconds / bandwidth}});
   } else {
     double bytes = simulationBytesPerFrame(app);
-    uint32_t cpuFrames = 3, all = std::max(1u, std::thread::hardware_concurrency());
-    row.json.update({{"particles_per_strand", scene.strands.particlesPerStrand}, {"substeps", app.plan.substeps},
+    row.json.update({{"particles_per_strand", scene.strands.particlesPerStrand},
+                     {"substeps", app.plan.substeps},
                      {"particles_per_second", double(particles) * app.plan.substeps / seconds},
-                     {"bytes_per_frame", bytes}, {"bytes_per_second", bytes / seconds},
+                     {"bytes_per_frame", bytes},
+                     {"bytes_per_second", bytes / seconds},
                      {"bandwidth_fraction", bytes / seconds / bandwidth},
-                     {"cpu_1thread_ms", cpuStepMs(app, 1, cpuFrames)},
-                     {"cpu_all_threads_ms", cpuStepMs(app, all, cpuFrames)}, {"cpu_threads", all}});
+                     {"cpu_1thread_ms", median(cpuOne)},
+                     {"cpu_all_threads_ms", median(cpuAll)},
+                     {"cpu_threads", all},
+                     {"gpu_speedup_over_1thread", median(cpuOne) / median(ms)}});
   }
   destroyApp(app);
   row.ok = true;
@@ -117,19 +134,23 @@ std::string markdownOf(const nlohmann::json& sweep) {
   std::snprintf(line, sizeof(line), "Bandwidth probe (256 MiB copy): %.2f GB/s.\n\n## Simulation\n\n",
                 sweep["bandwidth_probe_bytes_per_second"].get<double>() * 1e-9);
   md += line;
-  md += "| strands | particles/strand | median ms | p95 ms | particle updates/s | bandwidth | CPU 1 thread ms | CPU all ms |\n";
+  md += "| strands | particles/strand | median ms | p95 ms | particle updates/s | bandwidth | CPU 1 thread ms | CPU "
+        "all ms |\n";
   md += "|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : sweep["simulation"]) {
-    std::snprintf(line, sizeof(line), "| %d | %d | %.3f | %.3f | %.3g | %.1f%% | %.3f | %.3f |\n", r["strands"].get<int>(),
-                  r["particles_per_strand"].get<int>(), r["median_ms"].get<double>(), r["p95_ms"].get<double>(),
-                  r["particles_per_second"].get<double>(), 100.0 * r["bandwidth_fraction"].get<double>(),
-                  r["cpu_1thread_ms"].get<double>(), r["cpu_all_threads_ms"].get<double>());
+    std::snprintf(line, sizeof(line), "| %d | %d | %.3f | %.3f | %.3g | %.1f%% | %.3f | %.3f |\n",
+                  r["strands"].get<int>(), r["particles_per_strand"].get<int>(), r["median_ms"].get<double>(),
+                  r["p95_ms"].get<double>(), r["particles_per_second"].get<double>(),
+                  100.0 * r["bandwidth_fraction"].get<double>(), r["cpu_1thread_ms"].get<double>(),
+                  r["cpu_all_threads_ms"].get<double>());
     md += line;
   }
-  md += "\n## Rendering\n\n| strands | width | height | MSAA | median ms | p95 ms |\n|---|---|---|---|---|---|\n";
+  md += "\n## Rendering\n\n| strands | width | height | MSAA | expansion | median ms | p95 ms "
+        "|\n|---|---|---|---|---|---|---|\n";
   for (const auto& r : sweep["rendering"]) {
-    std::snprintf(line, sizeof(line), "| %d | %d | %d | %d | %.3f | %.3f |\n", r["strands"].get<int>(), r["width"].get<int>(),
-                  r["height"].get<int>(), r["msaa_samples"].get<int>(), r["median_ms"].get<double>(), r["p95_ms"].get<double>());
+    std::snprintf(line, sizeof(line), "| %d | %d | %d | %d | %s | %.3f | %.3f |\n", r["strands"].get<int>(),
+                  r["width"].get<int>(), r["height"].get<int>(), r["msaa_samples"].get<int>(),
+                  r["expansion"].get<std::string>().c_str(), r["median_ms"].get<double>(), r["p95_ms"].get<double>());
     md += line;
   }
   return md;
@@ -155,8 +176,10 @@ LogLogPlot scalingPlot(const nlohmann::json& sweep) {
     c.x.push_back(r["particles"].get<double>());
     c.y.push_back(r["cpu_1thread_ms"].get<double>());
   }
-  for (auto& [perStrand, series] : gpu) plot.series.push_back(series);
-  for (auto& [perStrand, series] : cpu) plot.series.push_back(series);
+  for (auto& [perStrand, series] : gpu)
+    plot.series.push_back(series);
+  for (auto& [perStrand, series] : cpu)
+    plot.series.push_back(series);
   return plot;
 }
 
@@ -165,21 +188,25 @@ LogLogPlot scalingPlot(const nlohmann::json& sweep) {
 int runSweep(const Options& options) {
   vk::Context context;
   std::string error;
-  if (!vk::createInstance(context, options.context, error) || !vk::createDevice(context, options.context, VK_NULL_HANDLE, error)) {
+  if (!vk::createInstance(context, options.context, error) ||
+      !vk::createDevice(context, options.context, VK_NULL_HANDLE, error)) {
     std::fprintf(stderr, "strands bench: %s\n", error.c_str());
     vk::destroyContext(context);
     return options.context.deviceIndex >= 0 ? kExitUsage : kExitFailure;
   }
   double bandwidth = probeBandwidthBytesPerSecond(context);
-  nlohmann::json result = {{"device", context.deviceName}, {"driver", context.driverName},
+  nlohmann::json result = {{"device", context.deviceName},
+                           {"driver", context.driverName},
                            {"bandwidth_probe_bytes_per_second", bandwidth},
-                           {"simulation", nlohmann::json::array()}, {"rendering", nlohmann::json::array()}};
+                           {"simulation", nlohmann::json::array()},
+                           {"rendering", nlohmann::json::array()}};
   std::printf("device: %s (%s)\nbandwidth probe (256 MiB copy): %.2f GB/s\n", context.deviceName.c_str(),
               context.driverName.c_str(), bandwidth * 1e-9);
   vk::destroyContext(context);
 
-  std::vector<uint32_t> strandCounts = options.quick ? std::vector<uint32_t>{1000, 10000}
-                                                     : std::vector<uint32_t>{1000, 10000, 50000, 100000, 200000, 500000, 1000000};
+  std::vector<uint32_t> strandCounts = options.quick
+                                           ? std::vector<uint32_t>{1000, 10000}
+                                           : std::vector<uint32_t>{1000, 10000, 50000, 100000, 200000, 500000, 1000000};
   std::vector<uint32_t> perStrand = options.quick ? std::vector<uint32_t>{16, 32} : std::vector<uint32_t>{16, 32, 64};
   std::printf("%-10s %-10s %10s %10s %12s %10s %10s %10s\n", "strands", "particles", "median ms", "p95 ms",
               "Mparticle/s", "bandwidth", "cpu 1t ms", "cpu all ms");
@@ -192,25 +219,29 @@ int runSweep(const Options& options) {
       Row row = runRow(options, scene, false, bandwidth);
       if (!row.ok) continue;
       const nlohmann::json& r = row.json;
-      std::printf("%-10u %-10u %10.3f %10.3f %12.1f %9.1f%% %10.3f %10.3f\n", count, particles, r["median_ms"].get<double>(),
-                  r["p95_ms"].get<double>(), r["particles_per_second"].get<double>() * 1e-6,
-                  100.0 * r["bandwidth_fraction"].get<double>(), r["cpu_1thread_ms"].get<double>(),
-                  r["cpu_all_threads_ms"].get<double>());
+      std::printf("%-10u %-10u %10.3f %10.3f %12.1f %9.1f%% %10.3f %10.3f\n", count, particles,
+                  r["median_ms"].get<double>(), r["p95_ms"].get<double>(),
+                  r["particles_per_second"].get<double>() * 1e-6, 100.0 * r["bandwidth_fraction"].get<double>(),
+                  r["cpu_1thread_ms"].get<double>(), r["cpu_all_threads_ms"].get<double>());
       result["simulation"].push_back(r);
     }
   std::vector<std::pair<uint32_t, uint32_t>> sizes = {{640, 360}, {1280, 720}};
-  for (uint32_t count : std::vector<uint32_t>{1000, 10000})
-    for (auto [width, height] : sizes) {
-      hair::Scene scene = options.scene;
-      scene.strands.count = count;
-      scene.width = width;
-      scene.height = height;
-      Row row = runRow(options, scene, true, bandwidth);
-      if (!row.ok) continue;
-      std::printf("rendering %u strands at %ux%u: %.3f ms median, %.3f p95\n", count, width, height,
-                  row.json["median_ms"].get<double>(), row.json["p95_ms"].get<double>());
-      result["rendering"].push_back(row.json);
-    }
+  // Both expansions of the same quads, so that `--expansion auto` can be a measured choice per device.
+  for (uint32_t count : options.quick ? std::vector<uint32_t>{1000} : std::vector<uint32_t>{1000, 10000})
+    for (auto [width, height] : sizes)
+      for (hair::Expansion expansion : {hair::Expansion::Geometry, hair::Expansion::Vertex}) {
+        hair::Scene scene = options.scene;
+        scene.strands.count = count;
+        scene.width = width;
+        scene.height = height;
+        scene.expansion = expansion;
+        Row row = runRow(options, scene, true, bandwidth);
+        if (!row.ok) continue;
+        std::printf("rendering %u strands at %ux%u, %s shader: %.3f ms median, %.3f p95\n", count, width, height,
+                    row.json["expansion"].get<std::string>().c_str(), row.json["median_ms"].get<double>(),
+                    row.json["p95_ms"].get<double>());
+        result["rendering"].push_back(row.json);
+      }
   if (int status = validationStatus(options, "bench"); status != kExitOk) return status;
   if (!options.json.empty()) {
     if (!writeFileAtomic(options.json, result.dump(2) + "\n", error)) {

@@ -1,0 +1,41 @@
+#!/bin/bash
+# The standard benchmark on a machine with a GPU that has no network and no build tools (the device
+# machines this project is sometimes lent: one NVIDIA GPU, x86-64). The Release build made here
+# travels with the runtime libraries it links, as Debian packages unpacked there.
+#
+#   here, once:  make build && samples/strands/device_sweep.sh prepare
+#                (fills .gpu/: the strands binary, its SPIR-V and the .debs; .gpu/ is git-ignored)
+#   there:       samples/strands/device_sweep.sh run OUT_DIR
+#                (with .gpu carried; writes sweep.json, sweep.md, sweep_simulation.png and the logs)
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+
+case "${1:-}" in
+prepare)
+  test -x build/samples/strands/strands || { echo "build first: make build" >&2; exit 2; }
+  rm -rf .gpu && mkdir -p .gpu/debs .gpu/shaders
+  cp build/samples/strands/strands .gpu/
+  cp build/shaders/*.spv .gpu/shaders/
+  # The shared libraries the binary needs beyond glibc, as the packages that hold them.
+  (cd .gpu/debs && apt-get download libvulkan1 libglfw3 libstb0 libx11-6 libxcb1 libxau6 libxdmcp6 libbsd0 libmd0)
+  du -sh .gpu
+  ;;
+run)
+  out="${2:?usage: device_sweep.sh run OUT_DIR}"
+  mkdir -p "$out"
+  for deb in .gpu/debs/*.deb; do dpkg -x "$deb" /; done
+  ldconfig
+  icd=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
+  if [ -f "$icd" ]; then export VK_DRIVER_FILES="$icd"; fi
+  export STRANDS_SHADER_DIR="$PWD/.gpu/shaders"
+  nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv > "$out/nvidia-smi.csv" 2>&1 || true
+  .gpu/strands bench --sweep --json "$out/sweep.json" 2>&1 | tee "$out/sweep.log"
+  # The issue's headline size, with its own passes' timing (1M strands x 32 particles, no render).
+  .gpu/strands bench --strands 1000000 --particles 32 --width 1280 --height 720 --msaa 4 --frames 60 \
+    --json "$out/million.json" 2>&1 | tee "$out/million.log"
+  ;;
+*)
+  echo "usage: device_sweep.sh prepare | run OUT_DIR" >&2
+  exit 2
+  ;;
+esac
