@@ -168,7 +168,7 @@ Created createApp(App& app, const AppOptions& options, std::string& error) {
   if (!vk::createDevice(app.context, options.context, surface, error))
     return options.context.deviceIndex >= 0 ? Created::BadInput : Created::Failed;
   // Auto: what `strands bench --sweep` measured faster (it times both). On lavapipe the geometry
-  // shader wins at 10k strands (645 against 688 ms at 1280x720, 392 against 459 at 640x360; at 1k
+  // shader wins at 10k strands (736 against 750 ms at 1280x720, 378 against 487 at 640x360; at 1k
   // strands the two are within noise); no other device has been measured yet, so the geometry path
   // is the default everywhere.
   if (app.scene.expansion == hair::Expansion::Auto) app.scene.expansion = hair::Expansion::Geometry;

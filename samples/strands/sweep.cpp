@@ -134,15 +134,15 @@ std::string markdownOf(const nlohmann::json& sweep) {
   std::snprintf(line, sizeof(line), "Bandwidth probe (256 MiB copy): %.2f GB/s.\n\n## Simulation\n\n",
                 sweep["bandwidth_probe_bytes_per_second"].get<double>() * 1e-9);
   md += line;
-  md += "| strands | particles/strand | median ms | p95 ms | particle updates/s | bandwidth | CPU 1 thread ms | CPU "
-        "all ms |\n";
-  md += "|---|---|---|---|---|---|---|---|\n";
+  md += "| strands | particles/strand | median ms | p95 ms | particle updates/s | bandwidth | CPU 1 thread ms | "
+        "CPU all ms | GPU / CPU 1 thread |\n";
+  md += "|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : sweep["simulation"]) {
-    std::snprintf(line, sizeof(line), "| %d | %d | %.3f | %.3f | %.3g | %.1f%% | %.3f | %.3f |\n",
+    std::snprintf(line, sizeof(line), "| %d | %d | %.3f | %.3f | %.3g | %.1f%% | %.3f | %.3f | %.2fx |\n",
                   r["strands"].get<int>(), r["particles_per_strand"].get<int>(), r["median_ms"].get<double>(),
                   r["p95_ms"].get<double>(), r["particles_per_second"].get<double>(),
                   100.0 * r["bandwidth_fraction"].get<double>(), r["cpu_1thread_ms"].get<double>(),
-                  r["cpu_all_threads_ms"].get<double>());
+                  r["cpu_all_threads_ms"].get<double>(), r["gpu_speedup_over_1thread"].get<double>());
     md += line;
   }
   md += "\n## Rendering\n\n| strands | width | height | MSAA | expansion | median ms | p95 ms "
