@@ -1,5 +1,6 @@
-// One frame of the simulation for one strand per invocation: the strand is read from the storage
-// buffers once, held in this invocation's arrays through every substep, and written back once.
+// One frame of the simulation for one strand per invocation: the strand is read once (through
+// texel views of the storage buffers), held in this invocation's arrays through every substep, and
+// written back once.
 // On lavapipe each storage-buffer access is a loop over the SIMD lanes, and on a GPU it is memory
 // traffic, so reading and writing once per frame instead of once per substep is most of the speed.
 //

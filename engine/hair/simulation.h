@@ -1,7 +1,7 @@
 // The GPU simulation: the storage buffers the step updates in place and the renderer reads, the
 // compute pipeline (the collider count is a specialization constant; 0 removes collision), and
-// recording of a frame's substeps with the barriers between them. What exists follows the plan:
-// a static scene has positions and tangents for the renderer and nothing else.
+// recording of a frame: its substeps in one dispatch, with the barriers around it. What exists
+// follows the plan: a static scene has positions and tangents for the renderer and nothing else.
 #pragma once
 #include "plan.h"
 #include "scene.h"
