@@ -1,7 +1,8 @@
 #!/bin/bash
 # The standard benchmark on a machine with a GPU that has no network and no build tools (the device
 # machines this project is sometimes lent: one NVIDIA GPU, x86-64). The Release build made here
-# travels with the runtime libraries it links, as Debian packages unpacked there.
+# travels with the runtime libraries it links, as Debian packages; there, only the ones that
+# machine lacks are used. The binary needs glibc 2.35 or later.
 #
 #   here, once:  make build && samples/strands/device_sweep.sh prepare
 #                (fills .gpu/: the strands binary, its SPIR-V and the .debs; .gpu/ is git-ignored)
@@ -23,8 +24,15 @@ prepare)
 run)
   out="${2:?usage: device_sweep.sh run OUT_DIR}"
   mkdir -p "$out"
-  for deb in .gpu/debs/*.deb; do dpkg -x "$deb" /; done
-  ldconfig
+  # Only the libraries that machine lacks, from the .debs unpacked aside (unpacking over / can
+  # replace its own newer versions).
+  rm -rf .gpu/root .gpu/lib && mkdir -p .gpu/root .gpu/lib
+  for deb in .gpu/debs/*.deb; do dpkg -x "$deb" .gpu/root; done
+  for lib in $(ldd .gpu/strands | awk '/not found/ {print $1}'); do
+    cp -L .gpu/root/usr/lib/x86_64-linux-gnu/"$lib" .gpu/lib/ 2>/dev/null || echo "missing there and not packed: $lib" >&2
+  done
+  export LD_LIBRARY_PATH="$PWD/.gpu/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
+  ldd .gpu/strands > "$out/ldd.txt"
   icd=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
   if [ -f "$icd" ]; then export VK_DRIVER_FILES="$icd"; fi
   export STRANDS_SHADER_DIR="$PWD/.gpu/shaders"
