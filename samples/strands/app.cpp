@@ -1,7 +1,6 @@
 // Application set-up and the frame loop.
 #include "app.h"
 
-#include "stats.h"
 
 #include "hair/reference.h"
 #include "vk/check.h"
@@ -280,14 +279,6 @@ double cpuFrameMs(const App& app, CpuBaseline& baseline, uint32_t threads) {
   for (const hair::StepInput& step : hair::frameSteps(app.scene, baseline.frame++))
     hair::referenceStep(baseline.state, app.assets.strands, step, app.scene.colliders, threads);
   return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-}
-
-double cpuStepMs(const App& app, uint32_t threads, uint32_t frames) {
-  CpuBaseline baseline = cpuBaseline(app);
-  std::vector<double> ms;
-  for (uint32_t frame = 0; frame < frames; ++frame)
-    ms.push_back(cpuFrameMs(app, baseline, threads));
-  return median(ms);
 }
 
 hair::View sceneView(const App& app, const hair::Camera& camera) {

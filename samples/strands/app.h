@@ -116,8 +116,6 @@ struct CpuBaseline {
 CpuBaseline cpuBaseline(const App& app);
 // Steps one frame on `threads` threads and returns its host milliseconds.
 double cpuFrameMs(const App& app, CpuBaseline& baseline, uint32_t threads);
-// The median of `frames` such frames.
-double cpuStepMs(const App& app, uint32_t threads, uint32_t frames);
 
 // The camera view of the scene at the app's current time.
 hair::View sceneView(const App& app, const hair::Camera& camera);

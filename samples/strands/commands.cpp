@@ -4,14 +4,13 @@
 #include "app.h"
 #include "stats.h"
 
-
 #include "vk/image_file.h"
 
 #include <nlohmann/json.hpp>
 
 #include <cmath>
-#include <thread>
 #include <cstdio>
+#include <thread>
 
 namespace app {
 
@@ -57,11 +56,13 @@ void printSceneLine(const App& app) {
 }
 
 // The CPU baseline: the same step (the double-precision reference, the very algorithm of the
-// shader) on `threads` threads, timed on the host over `frames` frames of the scene.
-nlohmann::json cpuBaseline(const App& app, uint32_t frames, double gpuMedianMs) {
-  uint32_t all = std::max(1u, std::thread::hardware_concurrency());
-  nlohmann::json result = {{"precision", "double"}, {"frames", frames}, {"threads", all}};
-  for (uint32_t threads : {1u, all}) result[threads == 1 ? "one_thread_ms" : "all_threads_ms"] = cpuStepMs(app, threads, frames);
+// shader) on one thread and on all, from the host milliseconds of frames timed in turn with the
+// GPU's.
+nlohmann::json cpuBaseline(const std::vector<double>& oneThreadMs, const std::vector<double>& allThreadsMs,
+                           uint32_t all, double gpuMedianMs) {
+  nlohmann::json result = {{"precision", "double"}, {"frames", oneThreadMs.size()}, {"threads", all}};
+  result["one_thread_ms"] = median(oneThreadMs);
+  result["all_threads_ms"] = median(allThreadsMs);
   std::printf("cpu baseline (double, same step): %.3f ms on 1 thread, %.3f ms on %u; the GPU simulation is %.2fx the "
               "single thread\n",
               result["one_thread_ms"].get<double>(), result["all_threads_ms"].get<double>(), all,
@@ -91,9 +92,12 @@ nlohmann::json diagnosticsJson(const std::vector<FrameTimes>& times) {
               "resets %llu NaN + %llu teleport\n",
               worst.maxStretch, 1e3 * worst.maxPenetration, (unsigned long long)worst.penetrating, last / first,
               worst.maxSpeed, (unsigned long long)worst.nonFiniteResets, (unsigned long long)worst.teleportResets);
-  return {{"max_stretch", worst.maxStretch}, {"max_penetration_m", worst.maxPenetration},
-          {"max_penetrating_particles", worst.penetrating}, {"energy_ratio", last / first},
-          {"max_speed_m_s", worst.maxSpeed}, {"nan_resets", worst.nonFiniteResets},
+  return {{"max_stretch", worst.maxStretch},
+          {"max_penetration_m", worst.maxPenetration},
+          {"max_penetrating_particles", worst.penetrating},
+          {"energy_ratio", last / first},
+          {"max_speed_m_s", worst.maxSpeed},
+          {"nan_resets", worst.nonFiniteResets},
           {"teleport_resets", worst.teleportResets}};
 }
 
@@ -151,7 +155,18 @@ int runBench(const Options& options) {
   if (int status = startApp(app, appOptions, "bench"); status >= 0) return status;
   printSceneLine(app);
   uint32_t frames = options.frames ? options.frames : 120;
-  for (uint32_t i = 0; i < options.warmup + frames; ++i) submitFrame(app, nextFrame(app), FrameRequest{});
+  // With --cpu-baseline, the first (up to) 10 measured frames alternate with a CPU frame on one
+  // thread and one on all, so that load from elsewhere on the machine hits both alike.
+  const uint32_t all = std::max(1u, std::thread::hardware_concurrency());
+  CpuBaseline one = cpuBaseline(app), every = cpuBaseline(app);
+  std::vector<double> cpuOne, cpuAll;
+  for (uint32_t i = 0; i < options.warmup + frames; ++i) {
+    submitFrame(app, nextFrame(app), FrameRequest{});
+    if (!options.cpuBaseline || !app.plan.simulate || i < options.warmup || cpuOne.size() >= 10) continue;
+    finishFrames(app);
+    cpuOne.push_back(cpuFrameMs(app, one, 1));
+    cpuAll.push_back(cpuFrameMs(app, every, all));
+  }
   finishFrames(app);
   std::vector<FrameTimes> measured(app.times.begin() + options.warmup, app.times.end());
   nlohmann::json result;
@@ -167,20 +182,21 @@ int runBench(const Options& options) {
   result["warmup_frames"] = options.warmup;
   result["frames"] = frames;
   std::printf("%-12s %10s %10s\n", "pass", "median ms", "p95 ms");
-  for (auto [name, field] : {std::pair{"simulation", &FrameTimes::simulationMs},
-                             std::pair{"rendering", &FrameTimes::renderingMs}}) {
+  for (auto [name, field] :
+       {std::pair{"simulation", &FrameTimes::simulationMs}, std::pair{"rendering", &FrameTimes::renderingMs}}) {
     std::vector<double> values = column(measured, field);
     if (values.empty()) continue; // the plan has no such pass
-    result["passes"][name] = {{"median_ms", median(values)}, {"p95_ms", quantile(values, 0.95)},
-                              {"frames", values.size()}};
+    result["passes"][name] = {
+        {"median_ms", median(values)}, {"p95_ms", quantile(values, 0.95)}, {"frames", values.size()}};
     std::printf("%-12s %10.3f %10.3f\n", name, median(values), quantile(values, 0.95));
   }
   nlohmann::json plan = hair::planToJson(app.plan);
-  result["memory"] = {{"total_bytes", plan["total_bytes"]}, {"bytes_per_particle", plan["bytes_per_particle"]},
+  result["memory"] = {{"total_bytes", plan["total_bytes"]},
+                      {"bytes_per_particle", plan["bytes_per_particle"]},
                       {"bytes_per_strand_besides_particles", plan["bytes_per_strand_besides_particles"]}};
   if (options.diagnostics) result["diagnostics"] = diagnosticsJson(app.times);
   if (options.cpuBaseline && app.plan.simulate)
-    result["cpu_baseline"] = cpuBaseline(app, std::min(frames, 10u), result["passes"]["simulation"]["median_ms"]);
+    result["cpu_baseline"] = cpuBaseline(cpuOne, cpuAll, all, result["passes"]["simulation"]["median_ms"]);
   destroyApp(app);
   if (int status = validationStatus(options, "bench"); status != kExitOk) return status;
   if (!options.json.empty()) {
