@@ -1,13 +1,13 @@
 // Application set-up and the frame loop.
 #include "app.h"
 
-
 #include "hair/reference.h"
 #include "vk/check.h"
 #include "vk/resources.h"
 
 #include <algorithm>
 #include <chrono>
+#include <thread>
 
 namespace app {
 namespace {
@@ -271,14 +271,23 @@ vk::Rgba8Image renderOffscreen(App& app, uint32_t frames) {
 }
 
 CpuBaseline cpuBaseline(const App& app) {
-  return {hair::referenceInitialState(app.assets.strands), 0};
+  CpuBaseline baseline;
+  baseline.threads = std::max(1u, std::thread::hardware_concurrency());
+  baseline.oneThread = baseline.allThreads = hair::referenceInitialState(app.assets.strands);
+  return baseline;
 }
 
-double cpuFrameMs(const App& app, CpuBaseline& baseline, uint32_t threads) {
-  auto start = std::chrono::steady_clock::now();
-  for (const hair::StepInput& step : hair::frameSteps(app.scene, baseline.frame++))
-    hair::referenceStep(baseline.state, app.assets.strands, step, app.scene.colliders, threads);
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+void timeCpuFrame(App& app, CpuBaseline& baseline) {
+  finishFrames(app);
+  std::vector<hair::StepInput> steps = hair::frameSteps(app.scene, baseline.frame++);
+  for (uint32_t threads : {1u, baseline.threads}) {
+    hair::ReferenceState& state = threads == 1 ? baseline.oneThread : baseline.allThreads;
+    auto start = std::chrono::steady_clock::now();
+    for (const hair::StepInput& step : steps)
+      hair::referenceStep(state, app.assets.strands, step, app.scene.colliders, threads);
+    double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    (threads == 1 ? baseline.oneThreadMs : baseline.allThreadsMs).push_back(ms);
+  }
 }
 
 hair::View sceneView(const App& app, const hair::Camera& camera) {

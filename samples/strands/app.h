@@ -109,13 +109,17 @@ vk::Rgba8Image renderOffscreen(App& app, uint32_t frames);
 // The CPU baseline: the same step (the double reference, the shader's own algorithm) timed on the
 // host, from rest, a frame at a time, so that a benchmark can interleave it with the GPU's frames
 // (on a shared, noisy machine both then see the same disturbances).
+// One run on one thread and one on all, each with its own state and frame times.
 struct CpuBaseline {
-  hair::ReferenceState state;
+  uint32_t threads = 1; // "all": the hardware's
+  hair::ReferenceState oneThread, allThreads;
   uint64_t frame = 0;
+  std::vector<double> oneThreadMs, allThreadsMs;
 };
 CpuBaseline cpuBaseline(const App& app);
-// Steps one frame on `threads` threads and returns its host milliseconds.
-double cpuFrameMs(const App& app, CpuBaseline& baseline, uint32_t threads);
+// Waits for the GPU frames in flight (so the two do not overlap), then times the next frame on
+// one thread and on all.
+void timeCpuFrame(App& app, CpuBaseline& baseline);
 
 // The camera view of the scene at the app's current time.
 hair::View sceneView(const App& app, const hair::Camera& camera);

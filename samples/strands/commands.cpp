@@ -10,7 +10,6 @@
 
 #include <cmath>
 #include <cstdio>
-#include <thread>
 
 namespace app {
 
@@ -58,11 +57,11 @@ void printSceneLine(const App& app) {
 // The CPU baseline: the same step (the double-precision reference, the very algorithm of the
 // shader) on one thread and on all, from the host milliseconds of frames timed in turn with the
 // GPU's.
-nlohmann::json cpuBaseline(const std::vector<double>& oneThreadMs, const std::vector<double>& allThreadsMs,
-                           uint32_t all, double gpuMedianMs) {
-  nlohmann::json result = {{"precision", "double"}, {"frames", oneThreadMs.size()}, {"threads", all}};
-  result["one_thread_ms"] = median(oneThreadMs);
-  result["all_threads_ms"] = median(allThreadsMs);
+nlohmann::json cpuBaselineJson(const CpuBaseline& cpu, double gpuMedianMs) {
+  uint32_t all = cpu.threads;
+  nlohmann::json result = {{"precision", "double"}, {"frames", cpu.oneThreadMs.size()}, {"threads", all}};
+  result["one_thread_ms"] = median(cpu.oneThreadMs);
+  result["all_threads_ms"] = median(cpu.allThreadsMs);
   std::printf("cpu baseline (double, same step): %.3f ms on 1 thread, %.3f ms on %u; the GPU simulation is %.2fx the "
               "single thread\n",
               result["one_thread_ms"].get<double>(), result["all_threads_ms"].get<double>(), all,
@@ -157,15 +156,11 @@ int runBench(const Options& options) {
   uint32_t frames = options.frames ? options.frames : 120;
   // With --cpu-baseline, the first (up to) 10 measured frames alternate with a CPU frame on one
   // thread and one on all, so that load from elsewhere on the machine hits both alike.
-  const uint32_t all = std::max(1u, std::thread::hardware_concurrency());
-  CpuBaseline one = cpuBaseline(app), every = cpuBaseline(app);
-  std::vector<double> cpuOne, cpuAll;
+  CpuBaseline cpu = cpuBaseline(app);
   for (uint32_t i = 0; i < options.warmup + frames; ++i) {
     submitFrame(app, nextFrame(app), FrameRequest{});
-    if (!options.cpuBaseline || !app.plan.simulate || i < options.warmup || cpuOne.size() >= 10) continue;
-    finishFrames(app);
-    cpuOne.push_back(cpuFrameMs(app, one, 1));
-    cpuAll.push_back(cpuFrameMs(app, every, all));
+    if (options.cpuBaseline && app.plan.simulate && i >= options.warmup && cpu.oneThreadMs.size() < 10)
+      timeCpuFrame(app, cpu);
   }
   finishFrames(app);
   std::vector<FrameTimes> measured(app.times.begin() + options.warmup, app.times.end());
@@ -196,7 +191,7 @@ int runBench(const Options& options) {
                       {"bytes_per_strand_besides_particles", plan["bytes_per_strand_besides_particles"]}};
   if (options.diagnostics) result["diagnostics"] = diagnosticsJson(app.times);
   if (options.cpuBaseline && app.plan.simulate)
-    result["cpu_baseline"] = cpuBaseline(cpuOne, cpuAll, all, result["passes"]["simulation"]["median_ms"]);
+    result["cpu_baseline"] = cpuBaselineJson(cpu, result["passes"]["simulation"]["median_ms"]);
   destroyApp(app);
   if (int status = validationStatus(options, "bench"); status != kExitOk) return status;
   if (!options.json.empty()) {

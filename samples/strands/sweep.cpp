@@ -13,7 +13,6 @@
 
 #include <cstdio>
 #include <map>
-#include <thread>
 
 namespace app {
 namespace {
@@ -78,17 +77,12 @@ Row runRow(const Options& options, hair::Scene scene, bool render, double bandwi
   // Simulation rows interleave the CPU baseline with the GPU frames, one frame each in turn, so that
   // the ratio between them holds on a machine that others share.
   const uint32_t warmup = 3, frames = options.frames ? options.frames : 24;
-  const uint32_t all = std::max(1u, std::thread::hardware_concurrency());
-  CpuBaseline one = cpuBaseline(app), every = cpuBaseline(app);
-  std::vector<double> cpuOne, cpuAll;
+  CpuBaseline cpu = cpuBaseline(app);
   for (uint32_t i = 0; i < warmup + frames; ++i) {
     FrameRequest request;
     request.render = render;
     submitFrame(app, nextFrame(app), request);
-    if (render || i < warmup) continue;
-    finishFrames(app);
-    cpuOne.push_back(cpuFrameMs(app, one, 1));
-    cpuAll.push_back(cpuFrameMs(app, every, all));
+    if (!render && i >= warmup) timeCpuFrame(app, cpu);
   }
   finishFrames(app);
   std::vector<double> ms = passTimes(app, render ? &FrameTimes::renderingMs : &FrameTimes::simulationMs, warmup);
@@ -117,10 +111,10 @@ Row runRow(const Options& options, hair::Scene scene, bool render, double bandwi
                      {"bytes_per_frame", bytes},
                      {"bytes_per_second", bytes / seconds},
                      {"bandwidth_fraction", bytes / seconds / bandwidth},
-                     {"cpu_1thread_ms", median(cpuOne)},
-                     {"cpu_all_threads_ms", median(cpuAll)},
-                     {"cpu_threads", all},
-                     {"gpu_speedup_over_1thread", median(cpuOne) / median(ms)}});
+                     {"cpu_1thread_ms", median(cpu.oneThreadMs)},
+                     {"cpu_all_threads_ms", median(cpu.allThreadsMs)},
+                     {"cpu_threads", cpu.threads},
+                     {"gpu_speedup_over_1thread", median(cpu.oneThreadMs) / median(ms)}});
   }
   destroyApp(app);
   row.ok = true;
