@@ -8,9 +8,9 @@
 
 #include <cmath>
 #include <cstdio>
-#include <limits>
 #include <cstdlib>
 #include <cstring>
+#include <limits>
 #include <sys/wait.h>
 
 namespace test {
@@ -49,25 +49,31 @@ void stepOnGpu(const vk::Context& context, const hair::Simulation& simulation,
   vk::endOneTimeCommands(context, cmd);
 }
 
-std::vector<glm::vec4> downloadVec4(const vk::Context& context, const vk::Buffer& buffer) {
+namespace {
+// The buffer's bytes as an array of T.
+template <typename T> std::vector<T> downloadAs(const vk::Context& context, const vk::Buffer& buffer) {
   std::vector<uint8_t> bytes = vk::downloadBuffer(context, buffer);
-  std::vector<glm::vec4> values(bytes.size() / sizeof(glm::vec4));
-  std::memcpy(values.data(), bytes.data(), values.size() * sizeof(glm::vec4));
+  std::vector<T> values(bytes.size() / sizeof(T));
+  std::memcpy(values.data(), bytes.data(), values.size() * sizeof(T));
   return values;
+}
+} // namespace
+
+std::vector<glm::vec4> downloadVec4(const vk::Context& context, const vk::Buffer& buffer) {
+  return downloadAs<glm::vec4>(context, buffer);
 }
 
 std::vector<glm::vec4> downloadTangents(const vk::Context& context, const vk::Buffer& buffer) {
-  std::vector<uint8_t> bytes = vk::downloadBuffer(context, buffer);
-  std::vector<uint32_t> packed(bytes.size() / sizeof(uint32_t));
-  std::memcpy(packed.data(), bytes.data(), packed.size() * sizeof(uint32_t));
   std::vector<glm::vec4> values;
-  for (uint32_t p : packed) values.push_back(glm::vec4(hair::unpackUnitVector(p), 0.0f));
+  for (uint32_t p : downloadAs<uint32_t>(context, buffer))
+    values.push_back(glm::vec4(hair::unpackUnitVector(p), 0.0f));
   return values;
 }
 
 std::vector<glm::dvec3> toDouble(const std::vector<glm::vec4>& positions) {
   std::vector<glm::dvec3> result;
-  for (const glm::vec4& p : positions) result.push_back(glm::dvec3(p));
+  for (const glm::vec4& p : positions)
+    result.push_back(glm::dvec3(p));
   return result;
 }
 
@@ -90,7 +96,8 @@ static CommandResult run(const std::string& command) {
   if (!pipe) return result;
   char buffer[4096];
   size_t count;
-  while ((count = std::fread(buffer, 1, sizeof(buffer), pipe)) > 0) result.output.append(buffer, count);
+  while ((count = std::fread(buffer, 1, sizeof(buffer), pipe)) > 0)
+    result.output.append(buffer, count);
   int status = pclose(pipe);
   result.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
