@@ -31,17 +31,6 @@ vk::Buffer planBuffer(const vk::Context& context, const FramePlan& plan, const c
                                 VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT);
 }
 
-VkBufferView texelView(const vk::Context& context, const vk::Buffer& buffer, VkFormat format) {
-  if (!buffer.buffer) return VK_NULL_HANDLE;
-  VkBufferViewCreateInfo info = {VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
-  info.buffer = buffer.buffer;
-  info.format = format;
-  info.range = VK_WHOLE_SIZE;
-  VkBufferView view = VK_NULL_HANDLE;
-  VK_CHECK(vkCreateBufferView(context.device, &info, nullptr, &view));
-  return view;
-}
-
 void createPipeline(const vk::Context& context, const FramePlan& plan, Simulation& simulation) {
   VkShaderStageFlags compute = VK_SHADER_STAGE_COMPUTE_BIT;
   std::vector<vk::DescriptorBinding> bindings;
@@ -99,9 +88,9 @@ Simulation createSimulation(const vk::Context& context, const FramePlan& plan, c
   }
   resetSimulation(context, simulation, set);
   if (plan.simulate) {
-    simulation.positionsView = texelView(context, simulation.positions, VK_FORMAT_R32G32B32A32_SFLOAT);
-    simulation.velocitiesView = texelView(context, simulation.velocities, VK_FORMAT_R32G32B32A32_SFLOAT);
-    simulation.restLengthsView = texelView(context, simulation.restLengths, VK_FORMAT_R32_SFLOAT);
+    simulation.positionsView = vk::createTexelView(context, simulation.positions, VK_FORMAT_R32G32B32A32_SFLOAT);
+    simulation.velocitiesView = vk::createTexelView(context, simulation.velocities, VK_FORMAT_R32G32B32A32_SFLOAT);
+    simulation.restLengthsView = vk::createTexelView(context, simulation.restLengths, VK_FORMAT_R32_SFLOAT);
     createPipeline(context, plan, simulation);
   }
   return simulation;
@@ -185,14 +174,8 @@ void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Sim
   VkBufferView views[] = {simulation.positionsView, simulation.velocitiesView, simulation.restLengthsView};
   uint32_t viewBindings[] = {gpu::kBindingPositionsIn, gpu::kBindingVelocitiesIn, gpu::kBindingRestLengths};
   uint32_t writeCount = bufferCount;
-  for (uint32_t i = 0; i < 3; ++i) {
-    VkWriteDescriptorSet& write = writes[writeCount++];
-    write = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-    write.dstBinding = viewBindings[i];
-    write.descriptorCount = 1;
-    write.descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
-    write.pTexelBufferView = &views[i];
-  }
+  for (uint32_t i = 0; i < 3; ++i)
+    writes[writeCount++] = vk::uniformTexelBufferWrite(viewBindings[i], &views[i]);
   context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, simulation.layout, 0, writeCount, writes);
   // One dispatch for the whole frame: each invocation steps its strand through every substep.
   uint32_t substeps = uint32_t(steps.size());

@@ -131,8 +131,8 @@ VkPipeline createGraphicsPipeline(const Context& context, VkPipelineLayout layou
   depth.depthWriteEnable = VK_TRUE;
   depth.depthCompareOp = VK_COMPARE_OP_LESS;
   VkPipelineColorBlendAttachmentState attachment = {};
-  attachment.colorWriteMask = VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT |
-                              VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
+  attachment.colorWriteMask =
+      VK_COLOR_COMPONENT_R_BIT | VK_COLOR_COMPONENT_G_BIT | VK_COLOR_COMPONENT_B_BIT | VK_COLOR_COMPONENT_A_BIT;
   VkPipelineColorBlendStateCreateInfo blend = {VK_STRUCTURE_TYPE_PIPELINE_COLOR_BLEND_STATE_CREATE_INFO};
   blend.attachmentCount = 1;
   blend.pAttachments = &attachment;
@@ -164,27 +164,38 @@ VkPipeline createGraphicsPipeline(const Context& context, VkPipelineLayout layou
   return pipeline;
 }
 
-VkWriteDescriptorSet storageBufferWrite(uint32_t binding, const VkDescriptorBufferInfo* info) {
+namespace {
+// One descriptor of `type` at `binding`; the caller points it at its buffer, image or view.
+VkWriteDescriptorSet descriptorWrite(uint32_t binding, VkDescriptorType type) {
   VkWriteDescriptorSet write = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
   write.dstBinding = binding;
   write.descriptorCount = 1;
-  write.descriptorType = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+  write.descriptorType = type;
+  return write;
+}
+} // namespace
+
+VkWriteDescriptorSet storageBufferWrite(uint32_t binding, const VkDescriptorBufferInfo* info) {
+  VkWriteDescriptorSet write = descriptorWrite(binding, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER);
   write.pBufferInfo = info;
   return write;
 }
 
 VkWriteDescriptorSet uniformBufferWrite(uint32_t binding, const VkDescriptorBufferInfo* info) {
-  VkWriteDescriptorSet write = storageBufferWrite(binding, info);
-  write.descriptorType = VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER;
+  VkWriteDescriptorSet write = descriptorWrite(binding, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER);
+  write.pBufferInfo = info;
   return write;
 }
 
 VkWriteDescriptorSet sampledImageWrite(uint32_t binding, const VkDescriptorImageInfo* info) {
-  VkWriteDescriptorSet write = {VK_STRUCTURE_TYPE_WRITE_DESCRIPTOR_SET};
-  write.dstBinding = binding;
-  write.descriptorCount = 1;
-  write.descriptorType = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
+  VkWriteDescriptorSet write = descriptorWrite(binding, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER);
   write.pImageInfo = info;
+  return write;
+}
+
+VkWriteDescriptorSet uniformTexelBufferWrite(uint32_t binding, const VkBufferView* view) {
+  VkWriteDescriptorSet write = descriptorWrite(binding, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER);
+  write.pTexelBufferView = view;
   return write;
 }
 

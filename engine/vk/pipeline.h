@@ -37,7 +37,7 @@ struct GraphicsPipelineDesc {
   VkShaderModule vertex = VK_NULL_HANDLE;
   VkShaderModule geometry = VK_NULL_HANDLE; // optional
   VkShaderModule fragment = VK_NULL_HANDLE;
-  SpecConstants constants;                  // given to every stage
+  SpecConstants constants; // given to every stage
   VkPrimitiveTopology topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
   VkCullModeFlags cullMode = VK_CULL_MODE_NONE;
   VkFormat colorFormat = VK_FORMAT_R8G8B8A8_UNORM;
@@ -50,8 +50,11 @@ VkPipeline createGraphicsPipeline(const Context& context, VkPipelineLayout layou
 VkWriteDescriptorSet storageBufferWrite(uint32_t binding, const VkDescriptorBufferInfo* info);
 VkWriteDescriptorSet uniformBufferWrite(uint32_t binding, const VkDescriptorBufferInfo* info);
 VkWriteDescriptorSet sampledImageWrite(uint32_t binding, const VkDescriptorImageInfo* info);
+VkWriteDescriptorSet uniformTexelBufferWrite(uint32_t binding, const VkBufferView* view);
 
 // Groups needed to cover `threads` invocations with `localSize` threads each.
-inline uint32_t groupCount(uint32_t threads, uint32_t localSize) { return (threads + localSize - 1) / localSize; }
+inline uint32_t groupCount(uint32_t threads, uint32_t localSize) {
+  return (threads + localSize - 1) / localSize;
+}
 
 } // namespace vk

@@ -46,20 +46,29 @@ Buffer createBuffer(const Context& context, VkDeviceSize size, VkBufferUsageFlag
 } // namespace
 
 Buffer createDeviceBuffer(const Context& context, VkDeviceSize size, VkBufferUsageFlags usage) {
-  return createBuffer(context, size,
-                      usage | VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
+  return createBuffer(context, size, usage | VK_BUFFER_USAGE_TRANSFER_DST_BIT | VK_BUFFER_USAGE_TRANSFER_SRC_BIT,
                       VK_MEMORY_PROPERTY_DEVICE_LOCAL_BIT);
 }
 
 Buffer createHostBuffer(const Context& context, VkDeviceSize size, VkBufferUsageFlags usage) {
-  return createBuffer(context, size, usage,
-                      VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
+  return createBuffer(context, size, usage, VK_MEMORY_PROPERTY_HOST_VISIBLE_BIT | VK_MEMORY_PROPERTY_HOST_COHERENT_BIT);
 }
 
 void destroyBuffer(const Context& context, Buffer& buffer) {
   vkDestroyBuffer(context.device, buffer.buffer, nullptr);
   vkFreeMemory(context.device, buffer.memory, nullptr);
   buffer = Buffer{};
+}
+
+VkBufferView createTexelView(const Context& context, const Buffer& buffer, VkFormat format) {
+  if (!buffer.buffer) return VK_NULL_HANDLE;
+  VkBufferViewCreateInfo info = {VK_STRUCTURE_TYPE_BUFFER_VIEW_CREATE_INFO};
+  info.buffer = buffer.buffer;
+  info.format = format;
+  info.range = VK_WHOLE_SIZE;
+  VkBufferView view = VK_NULL_HANDLE;
+  VK_CHECK(vkCreateBufferView(context.device, &info, nullptr, &view));
+  return view;
 }
 
 void uploadBuffer(const Context& context, const Buffer& buffer, const void* data, size_t size) {
@@ -70,8 +79,8 @@ void uploadBuffer(const Context& context, const Buffer& buffer, const void* data
   VkBufferCopy region = {0, 0, size};
   vkCmdCopyBuffer(cmd, staging.buffer, buffer.buffer, 1, &region);
   // The upload must land before any later submission reads or writes the buffer.
-  memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_MEMORY_READ_BIT | VK_ACCESS_2_MEMORY_WRITE_BIT);
+  memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT,
+                VK_ACCESS_2_MEMORY_READ_BIT | VK_ACCESS_2_MEMORY_WRITE_BIT);
   endOneTimeCommands(context, cmd);
   destroyBuffer(context, staging);
 }
@@ -82,21 +91,21 @@ std::vector<uint8_t> downloadBuffer(const Context& context, const Buffer& buffer
   Buffer readback = createHostBuffer(context, buffer.size, VK_BUFFER_USAGE_TRANSFER_DST_BIT);
   VkCommandBuffer cmd = beginOneTimeCommands(context);
   // Earlier submissions' shader writes must be visible to the copy.
-  memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_MEMORY_WRITE_BIT,
-                VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_READ_BIT);
+  memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT, VK_ACCESS_2_MEMORY_WRITE_BIT, VK_PIPELINE_STAGE_2_COPY_BIT,
+                VK_ACCESS_2_TRANSFER_READ_BIT);
   VkBufferCopy region = {0, 0, buffer.size};
   vkCmdCopyBuffer(cmd, buffer.buffer, readback.buffer, 1, &region);
   // The host reads the copy after the wait.
-  memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                VK_PIPELINE_STAGE_2_HOST_BIT, VK_ACCESS_2_HOST_READ_BIT);
+  memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_HOST_BIT,
+                VK_ACCESS_2_HOST_READ_BIT);
   endOneTimeCommands(context, cmd);
   std::memcpy(bytes.data(), readback.mapped, buffer.size);
   destroyBuffer(context, readback);
   return bytes;
 }
 
-Image createImage(const Context& context, uint32_t width, uint32_t height, VkFormat format,
-                  VkImageUsageFlags usage, VkSampleCountFlagBits samples) {
+Image createImage(const Context& context, uint32_t width, uint32_t height, VkFormat format, VkImageUsageFlags usage,
+                  VkSampleCountFlagBits samples) {
   Image image;
   image.format = format;
   image.extent = {width, height};
@@ -121,8 +130,8 @@ Image createImage(const Context& context, uint32_t width, uint32_t height, VkFor
   viewInfo.image = image.image;
   viewInfo.viewType = VK_IMAGE_VIEW_TYPE_2D;
   viewInfo.format = format;
-  viewInfo.subresourceRange = {VkImageAspectFlags(depth ? VK_IMAGE_ASPECT_DEPTH_BIT : VK_IMAGE_ASPECT_COLOR_BIT),
-                               0, 1, 0, 1};
+  viewInfo.subresourceRange = {VkImageAspectFlags(depth ? VK_IMAGE_ASPECT_DEPTH_BIT : VK_IMAGE_ASPECT_COLOR_BIT), 0, 1,
+                               0, 1};
   VK_CHECK(vkCreateImageView(context.device, &viewInfo, nullptr, &image.view));
   return image;
 }
@@ -149,9 +158,8 @@ void uploadImageRgba8(const Context& context, const Image& image, const uint8_t*
   vkCmdCopyBufferToImage(cmd, staging.buffer, image.image, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL, 1, &region);
   // Fragment shaders of later submissions sample it.
   imageBarrier(cmd, image.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL,
-               VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT,
-               VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT,
-               VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+               VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL, VK_PIPELINE_STAGE_2_COPY_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+               VK_PIPELINE_STAGE_2_FRAGMENT_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
   endOneTimeCommands(context, cmd);
   destroyBuffer(context, staging);
 }
@@ -182,8 +190,8 @@ void memoryBarrier(VkCommandBuffer cmd, VkPipelineStageFlags2 srcStage, VkAccess
   vkCmdPipelineBarrier2(cmd, &dependency);
 }
 
-void bufferBarrier(VkCommandBuffer cmd, VkBuffer buffer, VkPipelineStageFlags2 srcStage,
-                   VkAccessFlags2 srcAccess, VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess) {
+void bufferBarrier(VkCommandBuffer cmd, VkBuffer buffer, VkPipelineStageFlags2 srcStage, VkAccessFlags2 srcAccess,
+                   VkPipelineStageFlags2 dstStage, VkAccessFlags2 dstAccess) {
   VkBufferMemoryBarrier2 barrier = {VK_STRUCTURE_TYPE_BUFFER_MEMORY_BARRIER_2};
   barrier.srcStageMask = srcStage;
   barrier.srcAccessMask = srcAccess;
