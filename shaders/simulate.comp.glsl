@@ -30,8 +30,8 @@ layout(constant_id = 5) const bool kBending = false;
 layout(constant_id = 6) const bool kStats = false;
 layout(constant_id = 7) const uint kMaxParticles = 16; // kSpecMaxParticles: the longest strand's count
 
-layout(std430, binding = kBindingPositions) buffer Positions { vec4 positions[]; };
-layout(std430, binding = kBindingVelocities) buffer Velocities { vec4 velocities[]; };
+layout(std430, binding = kBindingPositions) writeonly buffer Positions { vec4 positions[]; };    // read via positionsIn
+layout(std430, binding = kBindingVelocities) writeonly buffer Velocities { vec4 velocities[]; }; // read via velocitiesIn
 layout(std430, binding = kBindingTangents) writeonly buffer Tangents { uint tangents[]; }; // packUnitVector
 layout(std430, binding = kBindingStrands) readonly buffer Strands { Strand strands[]; };
 layout(std430, binding = kBindingRestPose) readonly buffer RestPose { vec4 restPose[]; };
