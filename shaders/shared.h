@@ -48,7 +48,19 @@ SHARED_CONST kBindingStrandTexture = 4;    // RGBA: R noise, G shift1, B shift2,
 SHARED_CONST kBindingBaseTexture = 5;      // RGBA base colour
 SHARED_CONST kBindingMeshPositions = 6;    // vec4[vertices]: head mesh, mesh space
 SHARED_CONST kBindingMeshNormals = 7;      // vec4[vertices]: head mesh, mesh space
-SHARED_CONST kBindingRenderSegments = 8;   // uint[2 * segments]: particle pairs (vertex-shader expansion)
+SHARED_CONST kBindingRenderSegments = 8;   // uint[2 * segments]: particle pairs (vertex expansion, compute rasterizer)
+// The compute rasterizer's: one 64-bit key per MSAA sample, (depth bits << 32) | segment, the
+// nearest kept by atomicMin (all ones: no strand); the head pass's colour and depth samples; and
+// the resolved image it writes where strands are.
+SHARED_CONST kBindingVisibility = 9;       // uint64_t[width * height * samples], row-major pixels
+SHARED_CONST kBindingHeadColor = 10;       // the multisampled colour attachment (sampled)
+SHARED_CONST kBindingHeadDepth = 11;       // the depth attachment (sampled)
+SHARED_CONST kBindingResolved = 12;        // the RGBA8 resolved image (storage)
+SHARED_CONST kBindingVisibilityIn = 13;    // the same keys as a uniform texel buffer (RG32UI), for the resolve
+
+// Workgroup sizes of the compute rasterizer: one invocation per segment, then 8 x 8 pixels.
+SHARED_CONST kRasterLocalSize = 64;
+SHARED_CONST kResolveLocalSize = 8;
 
 // The procedural head sphere: a UV sphere of kHeadStacks x kHeadSlices quads.
 SHARED_CONST kHeadStacks = 32;
@@ -63,6 +75,7 @@ SHARED_CONST kSpecIterations = 4;      // simulate.comp: PBD and XPBD iterations
 SHARED_CONST kSpecBending = 5;         // simulate.comp: 1 = bending constraints (PBD and XPBD)
 SHARED_CONST kSpecStats = 6;           // simulate.comp: 1 = write StrandStats
 SHARED_CONST kSpecMaxParticles = 7;    // simulate.comp: the longest strand's particles (array sizes)
+SHARED_CONST kSpecSamples = 8;         // strands_raster.comp, strands_resolve.comp: MSAA samples
 SHARED_CONST kMaxColliders = 64;       // a scene lists at most this many spheres
 
 struct Strand {
@@ -118,6 +131,10 @@ struct DrawParams {
   mat4 viewProjection;
   vec4 eye;        // xyz world camera position
   vec4 widthCount; // x root width m, y tip width m, z strand count
+  uint width;      // the target in pixels (compute rasterizer)
+  uint height;
+  uint segmentCount;
+  uint pad;
 };
 
 // Push constants of the head draw (a procedural sphere; the scale is in the model matrix).

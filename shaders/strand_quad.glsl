@@ -1,16 +1,26 @@
 // One corner of a segment's camera-facing quad, shared by the geometry-shader and vertex-shader
-// expansions so both draw the very same triangles. Gram-Schmidt against the view vector gives the
-// quad normal N = V - T (V.T) and the side B = T x N; when T is parallel to V any perpendicular
-// serves as N. `end` 0 is the segment's first particle, `across` 0 the side at -B. The outputs are
-// what strands.frag.glsl reads.
-layout(location = 0) out vec3 outTangent;
-layout(location = 1) out vec3 outNormal;
-layout(location = 2) out vec3 outWorld;
-layout(location = 3) out vec2 outStrandCoord;
+// expansions and the compute rasterizer so all three draw the very same quads. Gram-Schmidt
+// against the view vector gives the quad normal N = V - T (V.T) and the side B = T x N; when T is
+// parallel to V any perpendicular serves as N. `end` 0 is the segment's first particle, `across` 0
+// the side at -B. The includer declares `draw` (DrawParams) and includes safe_math.glsl.
+struct StrandFrame {
+  vec3 tangent;
+  vec3 normal;
+  vec3 side;
+};
 
-layout(push_constant) uniform Push { DrawParams draw; };
+StrandFrame strandFrame(vec3 x, vec3 particleTangent, vec3 segmentDirection) {
+  StrandFrame frame;
+  frame.tangent = safeNormalize(particleTangent, segmentDirection);
+  vec3 view = safeNormalize(draw.eye.xyz - x, vec3(0.0, 0.0, 1.0));
+  frame.normal = safeNormalize(view - frame.tangent * dot(view, frame.tangent), anyPerpendicular(frame.tangent));
+  frame.side = cross(frame.tangent, frame.normal);
+  return frame;
+}
 
-#include "safe_math.glsl"
+float strandHalfWidth(float rootDistance) {
+  return 0.5 * mix(draw.widthCount.x, draw.widthCount.y, rootDistance);
+}
 
 struct QuadCorner {
   vec4 clip;
@@ -20,13 +30,12 @@ struct QuadCorner {
 };
 
 QuadCorner quadCorner(vec3 x, vec3 particleTangent, vec3 segmentDirection, float rootDistance, int across) {
+  StrandFrame frame = strandFrame(x, particleTangent, segmentDirection);
+  float halfWidth = strandHalfWidth(rootDistance);
   QuadCorner corner;
-  corner.tangent = safeNormalize(particleTangent, segmentDirection);
-  vec3 view = safeNormalize(draw.eye.xyz - x, vec3(0.0, 0.0, 1.0));
-  corner.normal = safeNormalize(view - corner.tangent * dot(view, corner.tangent), anyPerpendicular(corner.tangent));
-  vec3 side = cross(corner.tangent, corner.normal);
-  float halfWidth = 0.5 * mix(draw.widthCount.x, draw.widthCount.y, rootDistance);
-  corner.world = x + side * (across == 0 ? -halfWidth : halfWidth);
+  corner.tangent = frame.tangent;
+  corner.normal = frame.normal;
+  corner.world = x + frame.side * (across == 0 ? -halfWidth : halfWidth);
   corner.clip = draw.viewProjection * vec4(corner.world, 1.0);
   return corner;
 }

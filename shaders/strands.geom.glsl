@@ -11,7 +11,15 @@ layout(triangle_strip, max_vertices = 4) out;
 layout(location = 0) in vec3 inTangent[];
 layout(location = 1) in vec2 inStrandCoord[];
 
-#include "strand_quad.glsl" // the quad corner, its outputs and the draw constants
+layout(location = 0) out vec3 outTangent; // what strands.frag.glsl reads
+layout(location = 1) out vec3 outNormal;
+layout(location = 2) out vec3 outWorld;
+layout(location = 3) out vec2 outStrandCoord;
+
+layout(push_constant) uniform Push { DrawParams draw; };
+
+#include "safe_math.glsl"
+#include "strand_quad.glsl"
 
 void main() {
   vec3 segment = gl_in[1].gl_Position.xyz - gl_in[0].gl_Position.xyz;

@@ -43,6 +43,11 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
   expectUsageError("plan --scene '" STRANDS_SCENE_DIR "/sintel.json' --strands 10",
                    "strands plan: --strands: the scene's strands come from a file (strands.source is \"file\")");
   expectUsageError("render --width 16384 --height 16384 --strands 10 --frames 1", "strands render: the scene needs");
+  // Auto keeps the geometry shader there (above); asked for, the compute rasterizer's keys do not fit.
+  expectUsageError("render --width 16384 --height 16384 --strands 10 --frames 1 --expansion compute",
+                   "strands render: the scene's visibility buffer needs 8589934592 bytes, more than the device's "
+                   "largest storage buffer");
+  expectUsageError("render --expansion mesh", "--expansion: must be auto, geometry, vertex or compute (got 'mesh')");
   expectUsageError("plan --scene /no/such.json", "strands plan: /no/such.json: cannot open the scene file");
 }
 
@@ -133,7 +138,7 @@ TEST(Cli, BenchSweepWritesTheStableJson) {
   vk::Rgba8Image plot;
   std::string error;
   EXPECT_TRUE(vk::readPng(stem + "_simulation.png", plot, error)) << error;
-  ASSERT_EQ(sweep["rendering"].size(), 4u); // quick: 1k strands x 2 resolutions x 2 expansions
+  ASSERT_EQ(sweep["rendering"].size(), 6u); // quick: 1k strands x 2 resolutions x 3 expansions
   std::map<std::string, int> expansions;
   for (const auto& row : sweep["rendering"]) {
     for (const char* key : {"strands", "width", "height", "expansion", "median_ms", "p95_ms", "particles_per_second",
@@ -141,7 +146,7 @@ TEST(Cli, BenchSweepWritesTheStableJson) {
       ASSERT_TRUE(row.contains(key)) << key;
     ++expansions[row["expansion"].get<std::string>()];
   }
-  EXPECT_EQ(expansions, (std::map<std::string, int>{{"geometry", 2}, {"vertex", 2}}));
+  EXPECT_EQ(expansions, (std::map<std::string, int>{{"geometry", 2}, {"vertex", 2}, {"compute", 2}}));
 }
 
 TEST(Cli, ViewPresentsFramesInARealWindowWithoutValidationMessages) {

@@ -77,8 +77,12 @@ double coverage(const vk::Rgba8Image& image) {
   return double(lit) / (double(image.width) * image.height);
 }
 
+// The references are the fixed-function renderer's (the geometry shader); the compute rasterizer,
+// lavapipe's default, is held to them through the tests below.
 TEST(Render, DefaultSceneMatchesTheReferenceImage) {
-  vk::Rgba8Image image = renderScene(hair::defaultScene());
+  hair::Scene scene = hair::defaultScene();
+  scene.expansion = hair::Expansion::Geometry;
+  vk::Rgba8Image image = renderScene(scene);
   expectMatchesReference(image, "default");
   EXPECT_GT(coverage(image), 0.1); // not blank: the hair covers a good part of the frame
 }
@@ -99,16 +103,70 @@ TEST(Render, VertexExpansionMatchesTheGeometryShader) {
 
 // The Sintel asset (TressFX hair on a glTF head, in centimetres): hair on the head, at the right
 // place and scale, as the reference shows.
-TEST(Render, SintelSceneMatchesTheReferenceImage) {
-  std::string scenePath = std::string(STRANDS_SCENE_DIR) + "/sintel.json";
+// The Sintel scene; `absent` names its hair file when ../shared/assets/sintel_lite is not beside
+// this checkout (the test is then skipped).
+hair::Scene sintelScene(std::string& absent) {
   hair::Scene scene;
   std::string error;
-  ASSERT_TRUE(hair::loadScene(scenePath, scene, error)) << error;
-  if (!std::ifstream(hair::resolvePath(scene, scene.strands.file)).good())
-    GTEST_SKIP() << "../shared/assets/sintel_lite is absent next to this checkout: " << hair::resolvePath(scene, scene.strands.file);
+  EXPECT_TRUE(hair::loadScene(std::string(STRANDS_SCENE_DIR) + "/sintel.json", scene, error)) << error;
+  std::string hairFile = hair::resolvePath(scene, scene.strands.file);
+  absent = std::ifstream(hairFile).good() ? "" : hairFile;
+  return scene;
+}
+
+TEST(Render, SintelSceneMatchesTheReferenceImage) {
+  std::string absent;
+  hair::Scene scene = sintelScene(absent);
+  if (!absent.empty()) GTEST_SKIP() << "../shared/assets/sintel_lite is absent next to this checkout: " << absent;
+  scene.expansion = hair::Expansion::Geometry;
   vk::Rgba8Image image = renderScene(scene);
   expectMatchesReference(image, "sintel");
   EXPECT_GT(coverage(image), 0.2);
+}
+
+// The compute rasterizer draws the geometry shader's quads at the same sample positions and keeps
+// the nearest per sample, so the images differ only where two depths tie within rounding: hair
+// roots on the scalp and crossing strands, which the two paths may resolve either way.
+struct Tolerance {
+  double meanLevels;
+  double fractionAbove32;
+};
+
+void expectComputeMatchesGeometry(hair::Scene scene, Tolerance tolerance, const char* what) {
+  scene.expansion = hair::Expansion::Geometry;
+  vk::Rgba8Image geometry = renderScene(scene);
+  scene.expansion = hair::Expansion::Compute;
+  vk::Rgba8Image compute = renderScene(scene);
+  ImageDifference difference = compare(compute, geometry);
+  std::string error, actual = std::string(STRANDS_TEST_OUTPUT_DIR) + "/compute_" + what + ".png";
+  vk::writePng(actual, compute, error);
+  std::printf("compute rasterizer against the geometry shader, %s: mean %.3f levels, %.4f%% of pixels over 32, "
+              "max %d\n",
+              what, difference.meanLevels, 100.0 * difference.fractionAbove32, difference.maxLevels);
+  EXPECT_LT(difference.meanLevels, tolerance.meanLevels) << "see " << actual;
+  EXPECT_LT(difference.fractionAbove32, tolerance.fractionAbove32) << "see " << actual;
+  EXPECT_NEAR(coverage(compute), coverage(geometry), 0.002);
+}
+
+// Measured on lavapipe: mean 0.83 levels, 0.35% of pixels over 32 (the reference test's tolerance).
+TEST(Render, ComputeRasterizerMatchesTheGeometryShader) {
+  expectComputeMatchesGeometry(hair::defaultScene(), {1.0, 0.005}, "default");
+}
+
+// A glTF head and TressFX hair. Measured: mean 0.044 levels, 0.007% over 32.
+TEST(Render, ComputeRasterizerMatchesTheGeometryShaderOnSintel) {
+  std::string absent;
+  hair::Scene scene = sintelScene(absent);
+  if (!absent.empty()) GTEST_SKIP() << "../shared/assets/sintel_lite is absent next to this checkout: " << absent;
+  expectComputeMatchesGeometry(scene, {0.25, 0.001}, "sintel");
+}
+
+// One sample per pixel (the single-sample resolve): a tie resolved the other way changes a whole
+// pixel, not a quarter of it. Measured: mean 1.11 levels, 0.97% over 32.
+TEST(Render, ComputeRasterizerMatchesTheGeometryShaderWithoutMsaa) {
+  hair::Scene scene = hair::defaultScene();
+  scene.msaa = 1;
+  expectComputeMatchesGeometry(scene, {2.0, 0.02}, "one_sample");
 }
 
 } // namespace

@@ -82,8 +82,9 @@ TEST(SceneFile, BadScenesGetOneClearError) {
   EXPECT_EQ(parseError("{\"strands\": {\"count\": 5000000, \"particles\": 64}}"),
             "scene.json: strands.count: 320000000 particles (count x particles) is more than the limit of 67108864");
   EXPECT_EQ(parseError("{\"output\": {\"msaa\": 3}}"), "scene.json: output.msaa: must be 1, 2, 4 or 8 (got 3)");
-  EXPECT_EQ(parseError("{\"output\": {\"expansion\": \"mesh\"}}"),
-            "scene.json: output.expansion: must be one of \"auto\", \"geometry\", \"vertex\" (got \"mesh\")");
+  EXPECT_EQ(
+      parseError("{\"output\": {\"expansion\": \"mesh\"}}"),
+      "scene.json: output.expansion: must be one of \"auto\", \"geometry\", \"vertex\", \"compute\" (got \"mesh\")");
   EXPECT_EQ(parseError("{\"camera\": {\"eye\": [0, 0, 1], \"target\": [0, 0, 1]}}"),
             "scene.json: camera.target: must differ from camera.eye");
 }
@@ -170,6 +171,31 @@ TEST(FramePlan, VertexExpansionHasNoGeometryShader) {
   scene.expansion = hair::Expansion::Geometry;
   EXPECT_EQ(planFor(scene).pipeline("strands")->shaders,
             (std::vector<std::string>{"strands.vert", "strands.geom", "strands.frag"}));
+}
+
+// The compute rasterizer: two dispatches instead of the strand draw, and a visibility buffer of one
+// 64-bit key per sample; the single-sample resolve where there is no MSAA.
+TEST(FramePlan, ComputeRasterizerHasTwoDispatchesAndAKeyPerSample) {
+  hair::Scene scene = hair::defaultScene();
+  scene.expansion = hair::Expansion::Compute;
+  hair::SceneAssets assets;
+  std::string error;
+  ASSERT_TRUE(hair::loadSceneAssets(scene, assets, error)) << error;
+  hair::FramePlan plan = hair::makePlan(scene, assets.strands, assets.headMesh, 4);
+  EXPECT_FALSE(plan.pipeline("strands"));
+  ASSERT_TRUE(plan.pipeline("strands_raster"));
+  ASSERT_TRUE(plan.pipeline("strands_resolve"));
+  EXPECT_EQ(plan.pipeline("strands_resolve")->shaders, std::vector<std::string>{"strands_resolve.comp"});
+  EXPECT_EQ(plan.passes.back().pipelines,
+            (std::vector<std::string>{"head_sphere", "strands_raster", "strands_resolve"}));
+  EXPECT_EQ(plan.passes.back().drawsPerFrame, 1u);
+  EXPECT_EQ(plan.passes.back().dispatchesPerFrame, 2u);
+  EXPECT_EQ(plan.bufferBytes("visibility"), uint64_t(scene.width) * scene.height * 4 * 8);
+  hair::FramePlan single = hair::makePlan(scene, assets.strands, assets.headMesh, 1);
+  EXPECT_EQ(single.pipeline("strands_resolve")->shaders, std::vector<std::string>{"strands_resolve_single.comp"});
+  EXPECT_EQ(single.bufferBytes("visibility"), uint64_t(scene.width) * scene.height * 8);
+  scene.expansion = hair::Expansion::Geometry;
+  EXPECT_FALSE(hair::makePlan(scene, assets.strands, assets.headMesh, 4).hasBuffer("visibility"));
 }
 
 TEST(FramePlan, WithoutMsaaThereIsNoMultisampledImage) {

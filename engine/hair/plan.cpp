@@ -1,6 +1,8 @@
 // Deriving the frame plan. Every optional feature is one `if` on the scene here and nowhere else.
 #include "plan.h"
 
+#include "scene_file.h"
+
 #include "textures.h"
 
 #include "shared.h"
@@ -61,11 +63,24 @@ void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
     plan.buffers.push_back({"mesh_normals", 0});
     plan.buffers.push_back({"mesh_indices", uint64_t(plan.headIndexCount) * sizeof(uint32_t)});
   }
+  uint64_t pixels = uint64_t(scene.width) * scene.height;
   if (plan.drawStrands) {
-    std::vector<std::string> shaders = {"strands.vert", "strands.geom", "strands.frag"};
-    if (plan.expansion == Expansion::Vertex) shaders = {"strands_quad.vert", "strands.frag"};
-    plan.pipelines.push_back({"strands", shaders, {{"secondary_lobe", plan.secondaryLobe ? 1u : 0u}}});
-    pass.pipelines.push_back("strands");
+    std::pair<std::string, uint32_t> lobe = {"secondary_lobe", plan.secondaryLobe ? 1u : 0u};
+    if (plan.expansion == Expansion::Compute) {
+      plan.pipelines.push_back({"strands_raster", {"strands_raster.comp"}, {{"samples", samples}}});
+      plan.pipelines.push_back({"strands_resolve",
+                                {samples > 1 ? "strands_resolve.comp" : "strands_resolve_single.comp"},
+                                {{"samples", samples}, lobe}});
+      pass.pipelines.push_back("strands_raster");
+      pass.pipelines.push_back("strands_resolve");
+      pass.dispatchesPerFrame = 2;
+      plan.buffers.push_back({"visibility", pixels * samples * sizeof(uint64_t)});
+    } else {
+      std::vector<std::string> shaders = {"strands.vert", "strands.geom", "strands.frag"};
+      if (plan.expansion == Expansion::Vertex) shaders = {"strands_quad.vert", "strands.frag"};
+      plan.pipelines.push_back({"strands", shaders, {lobe}});
+      pass.pipelines.push_back("strands");
+    }
     plan.buffers.push_back({"segment_indices", uint64_t(plan.segmentCount) * 2 * sizeof(uint32_t)});
     plan.buffers.push_back({"attributes", uint64_t(plan.particleCount) * sizeof(gpu::ParticleAttributes), true});
     uint64_t texture = uint64_t(kTextureSize) * kTextureSize * 4;
@@ -73,9 +88,8 @@ void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
     plan.images.push_back({"base_texture", texture});
   }
   plan.buffers.push_back({"material", sizeof(gpu::Material)});
-  pass.drawsPerFrame = uint32_t(pass.pipelines.size());
+  pass.drawsPerFrame = uint32_t(pass.pipelines.size()) - pass.dispatchesPerFrame;
   plan.passes.push_back(pass);
-  uint64_t pixels = uint64_t(scene.width) * scene.height;
   plan.images.push_back({"resolved_color", pixels * 4});
   if (samples > 1) plan.images.push_back({"msaa_color", pixels * 4 * samples});
   plan.images.push_back({"depth", pixels * 4 * samples});
@@ -126,7 +140,7 @@ FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& hea
   plan.head = scene.head.shape;
   plan.headIndexCount = plan.head == HeadShape::Mesh ? uint32_t(headMesh.indices.size()) : 0;
   plan.secondaryLobe = plan.drawStrands && scene.material.secondaryLobe;
-  plan.expansion = scene.expansion == Expansion::Vertex ? Expansion::Vertex : Expansion::Geometry;
+  plan.expansion = scene.expansion == Expansion::Auto ? Expansion::Geometry : scene.expansion;
   plan.samples = samples;
 
   uint64_t particles = plan.particleCount;
@@ -147,6 +161,7 @@ nlohmann::json planToJson(const FramePlan& plan) {
   json["segments"] = plan.segmentCount;
   json["max_particles_per_strand"] = plan.maxParticlesPerStrand;
   if (plan.simulate) json["solver"] = {{"method", solverName(plan.solver)}, {"substeps", plan.substeps}};
+  if (plan.drawStrands) json["expansion"] = expansionName(plan.expansion);
   json["passes"] = nlohmann::json::array();
   for (const PassPlan& pass : plan.passes) {
     nlohmann::json entry = {{"name", pass.name}, {"pipelines", pass.pipelines}};
@@ -154,6 +169,8 @@ nlohmann::json planToJson(const FramePlan& plan) {
       entry["dispatches_per_frame"] = pass.dispatchesPerFrame;
     else
       entry["draws_per_frame"] = pass.drawsPerFrame;
+    if (pass.name == "rendering" && pass.dispatchesPerFrame > 0)
+      entry["dispatches_per_frame"] = pass.dispatchesPerFrame;
     json["passes"].push_back(entry);
   }
   json["pipelines"] = nlohmann::json::array();

@@ -48,7 +48,7 @@ struct FramePlan {
   bool drawStrands = false;
   HeadShape head = HeadShape::None;
   bool secondaryLobe = false;
-  Expansion expansion = Expansion::Geometry; // resolved: Geometry or Vertex
+  Expansion expansion = Expansion::Geometry; // resolved: Geometry, Vertex or Compute
   uint32_t samples = 1;                       // MSAA of the render targets
   uint32_t strandCount = 0, particleCount = 0, segmentCount = 0, headIndexCount = 0;
   uint32_t maxParticlesPerStrand = 0; // the simulation holds a strand this long in each invocation

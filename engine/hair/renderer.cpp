@@ -7,6 +7,9 @@
 
 #include <glm/gtc/matrix_transform.hpp>
 
+#include <algorithm>
+#include <iterator>
+
 namespace hair {
 namespace {
 
@@ -27,17 +30,25 @@ gpu::Material materialBlock(const Scene& scene) {
   return block;
 }
 
-RenderTarget createTarget(const vk::Context& context, uint32_t width, uint32_t height, uint32_t samples) {
+// With the compute rasterizer the head pass's colour and depth samples are kept and read, and the
+// resolved image is written as storage; otherwise the samples never leave the render pass.
+RenderTarget createTarget(const vk::Context& context, uint32_t width, uint32_t height, uint32_t samples,
+                          bool computeResolve) {
   RenderTarget target;
   target.samples = VkSampleCountFlagBits(samples);
+  target.computeResolve = computeResolve;
+  VkImageUsageFlags read = computeResolve ? VK_IMAGE_USAGE_SAMPLED_BIT : 0;
   target.resolved = vk::createImage(context, width, height, kColorFormat,
-                                    VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT);
+                                    VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT |
+                                        (computeResolve ? VkImageUsageFlags(VK_IMAGE_USAGE_STORAGE_BIT) : 0));
   if (target.samples != VK_SAMPLE_COUNT_1_BIT)
-    target.color = vk::createImage(context, width, height, kColorFormat,
-                                   VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSIENT_ATTACHMENT_BIT,
-                                   target.samples);
+    target.color =
+        vk::createImage(context, width, height, kColorFormat,
+                        VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT |
+                            (computeResolve ? read : VkImageUsageFlags(VK_IMAGE_USAGE_TRANSIENT_ATTACHMENT_BIT)),
+                        target.samples);
   target.depth = vk::createImage(context, width, height, kDepthFormat,
-                                 VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT, target.samples);
+                                 VK_IMAGE_USAGE_DEPTH_STENCIL_ATTACHMENT_BIT | read, target.samples);
   return target;
 }
 
@@ -72,14 +83,49 @@ VkPipeline createHeadPipeline(const vk::Context& context, const StrandRenderer& 
   return pipeline;
 }
 
+// The compute rasterizer's two pipelines share one layout: the raster pass reads the strands and
+// writes the visibility buffer, the resolve pass reads both, the material, the textures and the
+// head pass's samples, and writes the resolved image.
+void createComputePipelines(const vk::Context& context, const FramePlan& plan, StrandRenderer& renderer) {
+  const VkShaderStageFlags compute = VK_SHADER_STAGE_COMPUTE_BIT;
+  const VkDescriptorType storage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
+  const VkDescriptorType texels = VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER;
+  std::vector<vk::DescriptorBinding> bindings = {
+      {gpu::kBindingRenderPositions, texels, compute},
+      {gpu::kBindingRenderTangents, texels, compute},
+      {gpu::kBindingRenderAttributes, texels, compute},
+      {gpu::kBindingRenderSegments, texels, compute},
+      {gpu::kBindingVisibility, storage, compute},
+      {gpu::kBindingVisibilityIn, texels, compute},
+      {gpu::kBindingMaterial, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, compute},
+      {gpu::kBindingStrandTexture, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, compute},
+      {gpu::kBindingBaseTexture, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, compute},
+      {gpu::kBindingHeadDepth, VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, compute},
+      {gpu::kBindingResolved, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, compute}};
+  if (plan.samples > 1) bindings.push_back({gpu::kBindingHeadColor, VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, compute});
+  renderer.computeSetLayout = vk::createPushDescriptorLayout(context, bindings);
+  renderer.computeLayout =
+      vk::createPipelineLayout(context, renderer.computeSetLayout, compute, sizeof(gpu::DrawParams));
+  vk::SpecConstants constants;
+  constants.set(gpu::kSpecSamples, plan.samples);
+  VkShaderModule raster = vk::loadShader(context, plan.pipeline("strands_raster")->shaders.front());
+  renderer.rasterPipeline = vk::createComputePipeline(context, renderer.computeLayout, raster, constants);
+  constants.set(gpu::kSpecSecondaryLobe, plan.secondaryLobe ? 1 : 0);
+  VkShaderModule resolve = vk::loadShader(context, plan.pipeline("strands_resolve")->shaders.front());
+  renderer.resolvePipeline = vk::createComputePipeline(context, renderer.computeLayout, resolve, constants);
+  vkDestroyShaderModule(context.device, raster, nullptr);
+  vkDestroyShaderModule(context.device, resolve, nullptr);
+}
+
 void createPipelines(const vk::Context& context, const FramePlan& plan, StrandRenderer& renderer) {
+  bool fixedFunction = plan.drawStrands && plan.expansion != Expansion::Compute;
   VkShaderStageFlags graphics =
       VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_GEOMETRY_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
   VkShaderStageFlags vertex = VK_SHADER_STAGE_VERTEX_BIT, fragment = VK_SHADER_STAGE_FRAGMENT_BIT;
   const VkDescriptorType storage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
   const VkDescriptorType sampled = VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER;
   std::vector<vk::DescriptorBinding> bindings = {{gpu::kBindingMaterial, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, fragment}};
-  if (plan.drawStrands) {
+  if (fixedFunction) {
     bindings.push_back({gpu::kBindingRenderPositions, storage, vertex});
     bindings.push_back({gpu::kBindingRenderTangents, storage, vertex});
     bindings.push_back({gpu::kBindingRenderAttributes, storage, vertex});
@@ -93,7 +139,8 @@ void createPipelines(const vk::Context& context, const FramePlan& plan, StrandRe
   }
   renderer.setLayout = vk::createPushDescriptorLayout(context, bindings);
   renderer.layout = vk::createPipelineLayout(context, renderer.setLayout, graphics, 128);
-  if (plan.drawStrands) renderer.strandPipeline = createStrandPipeline(context, renderer, plan);
+  if (fixedFunction) renderer.strandPipeline = createStrandPipeline(context, renderer, plan);
+  if (plan.drawStrands && !fixedFunction) createComputePipelines(context, plan, renderer);
   if (plan.head != HeadShape::None) renderer.headPipeline = createHeadPipeline(context, renderer, plan.head);
 }
 
@@ -115,16 +162,16 @@ std::vector<glm::vec4> asVec4(const std::vector<glm::vec3>& values) {
 } // namespace
 
 StrandRenderer createRenderer(const vk::Context& context, const FramePlan& plan, const StrandSet& set,
-                              const Mesh& headMesh, const Scene& scene) {
+                              const Mesh& headMesh, const Scene& scene, const Simulation& simulation) {
   StrandRenderer renderer;
   renderer.strandCount = set.strandCount();
   renderer.head = plan.head;
-  const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT;
+  const VkBufferUsageFlags storage = VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_UNIFORM_TEXEL_BUFFER_BIT;
   std::vector<uint32_t> indices = segmentIndices(set);
   renderer.indexCount = uint32_t(indices.size());
-  renderer.vertexExpansion = plan.expansion == Expansion::Vertex;
-  renderer.indices = uploadPlanned(context, plan, "segment_indices",
-                                   VK_BUFFER_USAGE_INDEX_BUFFER_BIT | VK_BUFFER_USAGE_STORAGE_BUFFER_BIT, indices.data());
+  renderer.expansion = plan.expansion;
+  renderer.indices =
+      uploadPlanned(context, plan, "segment_indices", VK_BUFFER_USAGE_INDEX_BUFFER_BIT | storage, indices.data());
   renderer.attributes = uploadPlanned(context, plan, "attributes", storage, set.attributes.data());
   gpu::Material material = materialBlock(scene);
   renderer.material = uploadPlanned(context, plan, "material", VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, &material);
@@ -135,14 +182,24 @@ StrandRenderer createRenderer(const vk::Context& context, const FramePlan& plan,
       uploadPlanned(context, plan, "mesh_indices", VK_BUFFER_USAGE_INDEX_BUFFER_BIT, headMesh.indices.data());
 
   if (plan.drawStrands) {
-  VkImageUsageFlags sampled = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
-  renderer.strandTexture = vk::createImage(context, kTextureSize, kTextureSize, kColorFormat, sampled);
-  renderer.baseTexture = vk::createImage(context, kTextureSize, kTextureSize, kColorFormat, sampled);
-  vk::uploadImageRgba8(context, renderer.strandTexture, makeStrandTexture(scene.material).data());
-  vk::uploadImageRgba8(context, renderer.baseTexture, makeBaseTexture(scene.material).data());
-  renderer.sampler = vk::createLinearRepeatSampler(context);
+    VkImageUsageFlags sampled = VK_IMAGE_USAGE_SAMPLED_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT;
+    renderer.strandTexture = vk::createImage(context, kTextureSize, kTextureSize, kColorFormat, sampled);
+    renderer.baseTexture = vk::createImage(context, kTextureSize, kTextureSize, kColorFormat, sampled);
+    vk::uploadImageRgba8(context, renderer.strandTexture, makeStrandTexture(scene.material).data());
+    vk::uploadImageRgba8(context, renderer.baseTexture, makeBaseTexture(scene.material).data());
+    renderer.sampler = vk::createLinearRepeatSampler(context);
   }
-  renderer.target = createTarget(context, scene.width, scene.height, plan.samples);
+  bool compute = plan.drawStrands && plan.expansion == Expansion::Compute;
+  renderer.target = createTarget(context, scene.width, scene.height, plan.samples, compute);
+  if (compute) {
+    renderer.visibility =
+        vk::createDeviceBuffer(context, plan.bufferBytes("visibility"), storage | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+    renderer.texelViews[0] = vk::createTexelView(context, simulation.positions, VK_FORMAT_R32G32B32A32_SFLOAT);
+    renderer.texelViews[1] = vk::createTexelView(context, simulation.tangents, VK_FORMAT_R32_UINT);
+    renderer.texelViews[2] = vk::createTexelView(context, renderer.attributes, VK_FORMAT_R32G32_UINT);
+    renderer.texelViews[3] = vk::createTexelView(context, renderer.indices, VK_FORMAT_R32G32_UINT);
+    renderer.texelViews[4] = vk::createTexelView(context, renderer.visibility, VK_FORMAT_R32G32_UINT);
+  }
   createPipelines(context, plan, renderer);
   return renderer;
 }
@@ -150,14 +207,20 @@ StrandRenderer createRenderer(const vk::Context& context, const FramePlan& plan,
 void destroyRenderer(const vk::Context& context, StrandRenderer& renderer) {
   vkDestroyPipeline(context.device, renderer.strandPipeline, nullptr);
   vkDestroyPipeline(context.device, renderer.headPipeline, nullptr);
+  vkDestroyPipeline(context.device, renderer.rasterPipeline, nullptr);
+  vkDestroyPipeline(context.device, renderer.resolvePipeline, nullptr);
   vkDestroyPipelineLayout(context.device, renderer.layout, nullptr);
+  vkDestroyPipelineLayout(context.device, renderer.computeLayout, nullptr);
   vkDestroyDescriptorSetLayout(context.device, renderer.setLayout, nullptr);
+  vkDestroyDescriptorSetLayout(context.device, renderer.computeSetLayout, nullptr);
   vkDestroySampler(context.device, renderer.sampler, nullptr);
+  for (VkBufferView view : renderer.texelViews)
+    vkDestroyBufferView(context.device, view, nullptr);
   for (vk::Image* image : {&renderer.strandTexture, &renderer.baseTexture, &renderer.target.resolved,
                            &renderer.target.depth, &renderer.target.color})
     if (image->image) vk::destroyImage(context, *image);
   for (vk::Buffer* buffer : {&renderer.indices, &renderer.attributes, &renderer.material, &renderer.meshPositions,
-                             &renderer.meshNormals, &renderer.meshIndices})
+                             &renderer.meshNormals, &renderer.meshIndices, &renderer.visibility})
     if (buffer->buffer) vk::destroyBuffer(context, *buffer);
   renderer = StrandRenderer{};
 }
@@ -178,24 +241,27 @@ void beginTarget(VkCommandBuffer cmd, const RenderTarget& target) {
   vk::imageBarrier(cmd, target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED, attachment,
                    VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_NONE,
                    VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
-  if (target.color.image) // last frame's resolve read the multisampled image
+  // Last frame's resolve (the render pass's, or the compute resolve) read the samples.
+  VkPipelineStageFlags2 resolveStage = target.computeResolve ? VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT : 0;
+  if (target.color.image)
     vk::imageBarrier(cmd, target.color.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED, attachment,
-                     VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_NONE,
+                     VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT | resolveStage, VK_ACCESS_2_NONE,
                      VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
                      VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT | VK_ACCESS_2_COLOR_ATTACHMENT_READ_BIT);
   // Last frame's depth tests are done before this frame clears depth.
   VkPipelineStageFlags2 depthStages =
       VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT;
   vk::imageBarrier(cmd, target.depth.image, VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_UNDEFINED,
-                   VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, depthStages, VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT,
-                   depthStages,
+                   VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL, depthStages | resolveStage,
+                   VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT, depthStages,
                    VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_READ_BIT | VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT);
 
   VkRenderingAttachmentInfo color = {VK_STRUCTURE_TYPE_RENDERING_ATTACHMENT_INFO};
   color.imageView = target.color.image ? target.color.view : target.resolved.view;
   color.imageLayout = attachment;
   color.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-  color.storeOp = target.color.image ? VK_ATTACHMENT_STORE_OP_DONT_CARE : VK_ATTACHMENT_STORE_OP_STORE;
+  color.storeOp =
+      target.color.image && !target.computeResolve ? VK_ATTACHMENT_STORE_OP_DONT_CARE : VK_ATTACHMENT_STORE_OP_STORE;
   color.clearValue.color = {{0.16f, 0.17f, 0.19f, 1.0f}};
   if (target.color.image) {
     color.resolveMode = VK_RESOLVE_MODE_AVERAGE_BIT;
@@ -206,7 +272,7 @@ void beginTarget(VkCommandBuffer cmd, const RenderTarget& target) {
   depth.imageView = target.depth.view;
   depth.imageLayout = VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL;
   depth.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
-  depth.storeOp = VK_ATTACHMENT_STORE_OP_DONT_CARE;
+  depth.storeOp = target.computeResolve ? VK_ATTACHMENT_STORE_OP_STORE : VK_ATTACHMENT_STORE_OP_DONT_CARE;
   depth.clearValue.depthStencil = {1.0f, 0};
 
   VkRenderingInfo info = {VK_STRUCTURE_TYPE_RENDERING_INFO};
@@ -237,29 +303,36 @@ void drawHead(VkCommandBuffer cmd, const StrandRenderer& renderer, const Scene& 
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, renderer.headPipeline);
   vkCmdPushConstants(cmd, renderer.layout, stages, 0, sizeof(head), &head);
   if (renderer.head == HeadShape::Sphere) {
-  vkCmdDraw(cmd, gpu::kHeadStacks * gpu::kHeadSlices * 6, 1, 0, 0);
+    vkCmdDraw(cmd, gpu::kHeadStacks * gpu::kHeadSlices * 6, 1, 0, 0);
   } else {
     vkCmdBindIndexBuffer(cmd, renderer.meshIndices.buffer, 0, VK_INDEX_TYPE_UINT32);
     vkCmdDrawIndexed(cmd, renderer.meshIndexCount, 1, 0, 0, 0);
   }
 }
 
-void drawStrands(VkCommandBuffer cmd, const StrandRenderer& renderer, const Scene& scene, const View& view,
+gpu::DrawParams drawParams(const StrandRenderer& renderer, const Scene& scene, const View& view) {
+  gpu::DrawParams draw = {};
+  draw.viewProjection = view.viewProjection;
+  draw.eye = glm::vec4(glm::vec3(view.eye), 1.0f);
+  draw.widthCount = glm::vec4(float(scene.material.rootWidthMeters), float(scene.material.tipWidthMeters),
+                              float(renderer.strandCount), 0.0f);
+  draw.width = renderer.target.resolved.extent.width;
+  draw.height = renderer.target.resolved.extent.height;
+  draw.segmentCount = renderer.indexCount / 2;
+  return draw;
+}
+
+void drawStrands(VkCommandBuffer cmd, const StrandRenderer& renderer, const gpu::DrawParams& draw,
                  VkShaderStageFlags stages) {
-    gpu::DrawParams draw = {};
-    draw.viewProjection = view.viewProjection;
-    draw.eye = glm::vec4(glm::vec3(view.eye), 1.0f);
-    draw.widthCount = glm::vec4(float(scene.material.rootWidthMeters), float(scene.material.tipWidthMeters),
-                                float(renderer.strandCount), 0.0f);
-    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, renderer.strandPipeline);
-    vkCmdPushConstants(cmd, renderer.layout, stages, 0, sizeof(draw), &draw);
-    if (renderer.vertexExpansion) { // six vertices per segment, pulled in the vertex shader
-      vkCmdDraw(cmd, renderer.indexCount / 2 * 6, 1, 0, 0);
-    } else {
-      vkCmdBindIndexBuffer(cmd, renderer.indices.buffer, 0, VK_INDEX_TYPE_UINT32);
-      vkCmdDrawIndexed(cmd, renderer.indexCount, 1, 0, 0, 0);
-    }
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, renderer.strandPipeline);
+  vkCmdPushConstants(cmd, renderer.layout, stages, 0, sizeof(draw), &draw);
+  if (renderer.expansion == Expansion::Vertex) { // six vertices per segment, pulled in the vertex shader
+    vkCmdDraw(cmd, renderer.indexCount / 2 * 6, 1, 0, 0);
+  } else {
+    vkCmdBindIndexBuffer(cmd, renderer.indices.buffer, 0, VK_INDEX_TYPE_UINT32);
+    vkCmdDrawIndexed(cmd, renderer.indexCount, 1, 0, 0, 0);
   }
+}
 
 void pushDescriptors(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
                      const Simulation& simulation) {
@@ -278,7 +351,8 @@ void pushDescriptors(VkCommandBuffer cmd, const vk::Context& context, const Stra
     writes.push_back(vk::storageBufferWrite(gpu::kBindingRenderAttributes, &buffers[2]));
     writes.push_back(vk::sampledImageWrite(gpu::kBindingStrandTexture, &images[0]));
     writes.push_back(vk::sampledImageWrite(gpu::kBindingBaseTexture, &images[1]));
-    if (renderer.vertexExpansion) writes.push_back(vk::storageBufferWrite(gpu::kBindingRenderSegments, &buffers[6]));
+    if (renderer.expansion == Expansion::Vertex)
+      writes.push_back(vk::storageBufferWrite(gpu::kBindingRenderSegments, &buffers[6]));
   }
   if (renderer.head == HeadShape::Mesh) {
     writes.push_back(vk::storageBufferWrite(gpu::kBindingMeshPositions, &buffers[4]));
@@ -288,16 +362,100 @@ void pushDescriptors(VkCommandBuffer cmd, const vk::Context& context, const Stra
                                writes.data());
 }
 
+// The strands' texel views, at the bindings both compute rasterizer passes read them from.
+std::vector<VkWriteDescriptorSet> strandTexelWrites(const StrandRenderer& renderer) {
+  return {vk::uniformTexelBufferWrite(gpu::kBindingRenderPositions, &renderer.texelViews[0]),
+          vk::uniformTexelBufferWrite(gpu::kBindingRenderTangents, &renderer.texelViews[1]),
+          vk::uniformTexelBufferWrite(gpu::kBindingRenderAttributes, &renderer.texelViews[2]),
+          vk::uniformTexelBufferWrite(gpu::kBindingRenderSegments, &renderer.texelViews[3])};
+}
+
+// The compute rasterizer's first pass, before the head's render pass: every sample back to "no
+// strand", then each segment's nearest samples kept.
+void rasterizeStrands(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
+                      const gpu::DrawParams& draw) {
+  const VkBuffer visibility = renderer.visibility.buffer;
+  const VkAccessFlags2 atomics = VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT;
+  // Last frame's resolve read the keys.
+  vk::bufferBarrier(cmd, visibility, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_NONE,
+                    VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
+  vkCmdFillBuffer(cmd, visibility, 0, VK_WHOLE_SIZE, 0xFFFFFFFFu);
+  vk::bufferBarrier(cmd, visibility, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                    VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, atomics);
+  VkDescriptorBufferInfo keys = {visibility, 0, VK_WHOLE_SIZE};
+  std::vector<VkWriteDescriptorSet> writes = strandTexelWrites(renderer);
+  writes.push_back(vk::storageBufferWrite(gpu::kBindingVisibility, &keys));
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.rasterPipeline);
+  context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.computeLayout, 0, uint32_t(writes.size()),
+                               writes.data());
+  vkCmdPushConstants(cmd, renderer.computeLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(draw), &draw);
+  // The shader loops over segments, so a group count within the device's limit covers them all.
+  uint32_t groups = std::min(vk::groupCount(draw.segmentCount, gpu::kRasterLocalSize),
+                             context.properties.limits.maxComputeWorkGroupCount[0]);
+  vkCmdDispatch(cmd, groups, 1, 1);
+  vk::bufferBarrier(cmd, visibility, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, atomics,
+                    VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+}
+
+// The compute rasterizer's second pass, after the head's render pass: shade the kept samples over
+// the head's and write the resolved image, left ready to copy.
+void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
+                    const gpu::DrawParams& draw) {
+  const RenderTarget& target = renderer.target;
+  const VkImageLayout readOnly = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
+  const VkPipelineStageFlags2 compute = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
+  if (target.color.image)
+    vk::imageBarrier(cmd, target.color.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                     readOnly, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
+                     compute, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+  vk::imageBarrier(cmd, target.depth.image, VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
+                   readOnly, VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
+                   VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT, compute, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+  vk::imageBarrier(cmd, target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                   VK_IMAGE_LAYOUT_GENERAL, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                   VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, compute,
+                   VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+  VkDescriptorBufferInfo material = {renderer.material.buffer, 0, VK_WHOLE_SIZE};
+  VkDescriptorImageInfo images[] = {{renderer.sampler, renderer.strandTexture.view, readOnly},
+                                    {renderer.sampler, renderer.baseTexture.view, readOnly},
+                                    {VK_NULL_HANDLE, target.depth.view, readOnly},
+                                    {VK_NULL_HANDLE, target.resolved.view, VK_IMAGE_LAYOUT_GENERAL},
+                                    {VK_NULL_HANDLE, target.color.view, readOnly}};
+  std::vector<VkWriteDescriptorSet> writes = strandTexelWrites(renderer);
+  for (VkWriteDescriptorSet write :
+       {vk::uniformTexelBufferWrite(gpu::kBindingVisibilityIn, &renderer.texelViews[4]),
+        vk::uniformBufferWrite(gpu::kBindingMaterial, &material),
+        vk::sampledImageWrite(gpu::kBindingStrandTexture, &images[0]),
+        vk::sampledImageWrite(gpu::kBindingBaseTexture, &images[1]),
+        vk::imageWrite(gpu::kBindingHeadDepth, VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, &images[2]),
+        vk::imageWrite(gpu::kBindingResolved, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, &images[3])})
+    writes.push_back(write);
+  if (target.color.image)
+    writes.push_back(vk::imageWrite(gpu::kBindingHeadColor, VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, &images[4]));
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.resolvePipeline);
+  context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.computeLayout, 0, uint32_t(writes.size()),
+                               writes.data());
+  vkCmdPushConstants(cmd, renderer.computeLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(draw), &draw);
+  vkCmdDispatch(cmd, vk::groupCount(draw.width, gpu::kResolveLocalSize),
+                vk::groupCount(draw.height, gpu::kResolveLocalSize), 1);
+  vk::imageBarrier(cmd, target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_GENERAL,
+                   VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, compute, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                   VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_READ_BIT);
+}
+
 } // namespace
 
 void recordRender(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
                   const Simulation& simulation, const Scene& scene, const View& view, const glm::dmat4& headToWorld) {
+  gpu::DrawParams draw = drawParams(renderer, scene, view);
+  if (renderer.rasterPipeline) rasterizeStrands(cmd, context, renderer, draw);
   beginTarget(cmd, renderer.target);
   pushDescriptors(cmd, context, renderer, simulation);
   VkShaderStageFlags stages = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_GEOMETRY_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
   if (renderer.headPipeline) drawHead(cmd, renderer, scene, view, headToWorld, stages);
-  if (renderer.strandPipeline) drawStrands(cmd, renderer, scene, view, stages);
+  if (renderer.strandPipeline) drawStrands(cmd, renderer, draw, stages);
   vkCmdEndRendering(cmd);
+  if (renderer.rasterPipeline) return resolveStrands(cmd, context, renderer, draw);
   // The resolved image is copied to the host or blitted to the swapchain next.
   vk::imageBarrier(cmd, renderer.target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT,
                    VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,

@@ -1,7 +1,10 @@
 // The strand renderer: the head (a procedural sphere or a glTF mesh) drawn opaque, then every
-// segment of the simulation's buffers expanded into a camera-facing quad by the geometry shader and
-// shaded with Scheuermann's model, into an MSAA target (where the device offers it) resolved to an
-// RGBA8 image ready to copy. Its pipelines and buffers are the plan's.
+// segment of the simulation's buffers expanded into a camera-facing quad and shaded with
+// Scheuermann's model, into an MSAA target (where the device offers it) resolved to an RGBA8 image
+// ready to copy. The quads come from the geometry shader or the vertex shader through
+// fixed-function rasterization, or from the compute rasterizer (strands_raster.comp.glsl and
+// strands_resolve.comp.glsl), which keeps the nearest segment per sample and shades each once per
+// pixel. Its pipelines and buffers are the plan's.
 #pragma once
 #include "mesh.h"
 #include "plan.h"
@@ -19,13 +22,22 @@ struct RenderTarget {
   vk::Image depth;
   vk::Image resolved; // RGBA8, left in TRANSFER_SRC_OPTIMAL after each frame
   VkSampleCountFlagBits samples = VK_SAMPLE_COUNT_1_BIT;
+  bool computeResolve = false; // the compute rasterizer reads colour and depth and writes `resolved`
 };
 
 struct StrandRenderer {
   VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
   VkPipelineLayout layout = VK_NULL_HANDLE; // shared by both pipelines
   VkPipeline strandPipeline = VK_NULL_HANDLE;
-  VkPipeline headPipeline = VK_NULL_HANDLE; // sphere or mesh, per the plan
+  VkPipeline headPipeline = VK_NULL_HANDLE;                // sphere or mesh, per the plan
+  VkDescriptorSetLayout computeSetLayout = VK_NULL_HANDLE; // the compute rasterizer's two pipelines
+  VkPipelineLayout computeLayout = VK_NULL_HANDLE;
+  VkPipeline rasterPipeline = VK_NULL_HANDLE;
+  VkPipeline resolvePipeline = VK_NULL_HANDLE;
+  vk::Buffer visibility; // a 64-bit key per sample, cleared every frame
+  // Texel views the compute rasterizer reads through: positions, tangents, attributes, segment
+  // indices, visibility.
+  VkBufferView texelViews[5] = {};
   vk::Buffer meshPositions;
   vk::Buffer meshNormals;
   vk::Buffer meshIndices;
@@ -38,13 +50,14 @@ struct StrandRenderer {
   vk::Image baseTexture;
   VkSampler sampler = VK_NULL_HANDLE;
   uint32_t indexCount = 0;
-  bool vertexExpansion = false; // quads from the vertex shader instead of the geometry shader
+  Expansion expansion = Expansion::Geometry;
   uint32_t strandCount = 0;
   RenderTarget target;
 };
 
+// The compute rasterizer reads the simulation's positions and tangents through views it makes.
 StrandRenderer createRenderer(const vk::Context& context, const FramePlan& plan, const StrandSet& set,
-                              const Mesh& headMesh, const Scene& scene);
+                              const Mesh& headMesh, const Scene& scene, const Simulation& simulation);
 void destroyRenderer(const vk::Context& context, StrandRenderer& renderer);
 
 // The camera's view-projection (Vulkan clip space: y down, depth 0..1) for an image of this size.

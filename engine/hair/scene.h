@@ -132,10 +132,12 @@ struct Camera {
   double farMeters = 10.0;
 };
 
-// How segments become camera-facing quads: a geometry shader, or six vertices per segment in the
-// vertex shader (the same triangles). Auto picks what `strands bench --expansion` measured faster
-// (samples/strands/app.cpp has the figures).
-enum class Expansion { Auto, Geometry, Vertex };
+// How segments become pixels: camera-facing quads from a geometry shader, or from six vertices per
+// segment in the vertex shader (the same triangles), through fixed-function rasterization; or the
+// same quads rasterized by compute shaders into a visibility buffer of MSAA samples (needs 64-bit
+// buffer atomics). Auto picks what `strands bench --sweep` measured faster (samples/strands/app.cpp
+// has the figures).
+enum class Expansion { Auto, Geometry, Vertex, Compute };
 
 struct Scene {
   StrandSettings strands;

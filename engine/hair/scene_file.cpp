@@ -286,7 +286,7 @@ void readScene(Reader& r, Scene& scene) {
     o.count("height", scene.height, 16, 16384);
     o.count("msaa", scene.msaa, 1, 8);
     if (o.ok() && (scene.msaa & (scene.msaa - 1)) != 0) o.fail("msaa", "must be 1, 2, 4 or 8 (got " + std::to_string(scene.msaa) + ")");
-    int expansion = o.choice("expansion", {"auto", "geometry", "vertex"});
+    int expansion = o.choice("expansion", {"auto", "geometry", "vertex", "compute"});
     if (expansion >= 0) scene.expansion = Expansion(expansion);
   });
   r.finish();
@@ -333,10 +333,6 @@ json materialJson(const MaterialSettings& m) {
           {"tip_width", m.tipWidthMeters}};
 }
 
-const char* expansionName(Expansion expansion) {
-  const char* names[] = {"auto", "geometry", "vertex"};
-  return names[int(expansion)];
-}
 
 json solverJson(const Solver& s) {
   const char* methods[] = {"dftl", "ftl", "pbd_gauss_seidel", "pbd_jacobi", "xpbd"};
@@ -442,6 +438,11 @@ bool loadScene(const std::string& path, Scene& scene, std::string& error) {
   size_t slash = path.find_last_of('/');
   std::string directory = slash == std::string::npos ? "." : path.substr(0, slash);
   return parseScene(text.str(), path, directory, scene, error);
+}
+
+const char* expansionName(Expansion expansion) {
+  const char* names[] = {"auto", "geometry", "vertex", "compute"};
+  return names[int(expansion)];
 }
 
 } // namespace hair

@@ -19,5 +19,7 @@ bool parseScene(const std::string& text, const std::string& name, const std::str
                 std::string& error);
 // Every field of `scene`, in the file format (what a scene file would say to produce it).
 nlohmann::json sceneToJson(const Scene& scene);
+// "auto", "geometry", "vertex" or "compute", as scene files and --expansion spell them.
+const char* expansionName(Expansion expansion);
 
 } // namespace hair

@@ -189,9 +189,10 @@ void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Sim
   }
   vkCmdPushConstants(cmd, simulation.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);
   vkCmdDispatch(cmd, vk::groupCount(simulation.strandCount, gpu::kSimulateLocalSize), 1, 1);
-  // The renderer's vertex and geometry shaders read positions and tangents.
+  // The renderer's vertex and geometry shaders, or the compute rasterizer, read positions and tangents.
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
-                    VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_GEOMETRY_SHADER_BIT,
+                    VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_GEOMETRY_SHADER_BIT |
+                        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
                     VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
 }
 

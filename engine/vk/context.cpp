@@ -223,13 +223,23 @@ bool createDevice(Context& context, const ContextOptions& options, VkSurfaceKHR 
   queueInfo.queueCount = 1;
   queueInfo.pQueuePriorities = &priority;
 
+  VkPhysicalDeviceVulkan12Features supported12 = {VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+  VkPhysicalDeviceFeatures2 supported = {VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
+  supported.pNext = &supported12;
+  vkGetPhysicalDeviceFeatures2(physical, &supported);
+  context.bufferInt64Atomics = supported.features.shaderInt64 && supported12.shaderBufferInt64Atomics;
+
+  VkPhysicalDeviceVulkan12Features features12 = {VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_2_FEATURES};
+  features12.shaderBufferInt64Atomics = context.bufferInt64Atomics;
   VkPhysicalDeviceVulkan13Features features13 = {VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_VULKAN_1_3_FEATURES};
+  features13.pNext = &features12;
   features13.synchronization2 = VK_TRUE;
   features13.dynamicRendering = VK_TRUE;
   features13.maintenance4 = VK_TRUE; // glslang emits LocalSizeId for local_size_x_id
   VkPhysicalDeviceFeatures2 features = {VK_STRUCTURE_TYPE_PHYSICAL_DEVICE_FEATURES_2};
   features.pNext = &features13;
   features.features.geometryShader = VK_TRUE;
+  features.features.shaderInt64 = context.bufferInt64Atomics;
 
   std::vector<const char*> extensions = {VK_KHR_PUSH_DESCRIPTOR_EXTENSION_NAME};
   if (options.swapchain) extensions.push_back(VK_KHR_SWAPCHAIN_EXTENSION_NAME);

@@ -1,5 +1,6 @@
 // The Vulkan instance, the validation messenger and the device: one graphics+compute queue,
-// Vulkan 1.3 with synchronization2 and dynamic rendering, push descriptors, geometry shaders.
+// Vulkan 1.3 with synchronization2 and dynamic rendering, push descriptors, geometry shaders, and
+// 64-bit buffer atomics where the device has them.
 // Device choice prefers a discrete GPU, accepts a CPU device (lavapipe), and obeys --device N.
 #pragma once
 #include <vulkan/vulkan.h>
@@ -31,6 +32,7 @@ struct Context {
   std::string deviceName;
   std::string driverName; // driver name and info, e.g. "llvmpipe (Mesa 22.3.6)"
   VkSampleCountFlags colorDepthSampleCounts = VK_SAMPLE_COUNT_1_BIT; // MSAA counts usable with depth
+  bool bufferInt64Atomics = false; // shaderInt64 and shaderBufferInt64Atomics, enabled (compute rasterizer)
   PFN_vkCmdPushDescriptorSetKHR cmdPushDescriptorSet = nullptr;
 };
 

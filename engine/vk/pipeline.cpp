@@ -188,7 +188,11 @@ VkWriteDescriptorSet uniformBufferWrite(uint32_t binding, const VkDescriptorBuff
 }
 
 VkWriteDescriptorSet sampledImageWrite(uint32_t binding, const VkDescriptorImageInfo* info) {
-  VkWriteDescriptorSet write = descriptorWrite(binding, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER);
+  return imageWrite(binding, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, info);
+}
+
+VkWriteDescriptorSet imageWrite(uint32_t binding, VkDescriptorType type, const VkDescriptorImageInfo* info) {
+  VkWriteDescriptorSet write = descriptorWrite(binding, type);
   write.pImageInfo = info;
   return write;
 }

@@ -49,7 +49,8 @@ VkPipeline createGraphicsPipeline(const Context& context, VkPipelineLayout layou
 // Descriptor writes for vkCmdPushDescriptorSetKHR.
 VkWriteDescriptorSet storageBufferWrite(uint32_t binding, const VkDescriptorBufferInfo* info);
 VkWriteDescriptorSet uniformBufferWrite(uint32_t binding, const VkDescriptorBufferInfo* info);
-VkWriteDescriptorSet sampledImageWrite(uint32_t binding, const VkDescriptorImageInfo* info);
+VkWriteDescriptorSet sampledImageWrite(uint32_t binding, const VkDescriptorImageInfo* info); // combined
+VkWriteDescriptorSet imageWrite(uint32_t binding, VkDescriptorType type, const VkDescriptorImageInfo* info);
 VkWriteDescriptorSet uniformTexelBufferWrite(uint32_t binding, const VkBufferView* view);
 
 // Groups needed to cover `threads` invocations with `localSize` threads each.

@@ -136,8 +136,15 @@ bool fitsDevice(const vk::Context& context, const hair::FramePlan& plan, std::st
       return false;
     }
   }
-  uint64_t texels = context.properties.limits.maxTexelBufferElements; // the simulation reads through texel views
-  if (plan.simulate && plan.particleCount > texels) {
+  // The simulation and the compute rasterizer read through texel views.
+  uint64_t texels = context.properties.limits.maxTexelBufferElements;
+  bool compute = plan.drawStrands && plan.expansion == hair::Expansion::Compute;
+  if (compute && plan.bufferBytes("visibility") / 8 > texels) {
+    error = "the scene's visibility buffer has " + std::to_string(plan.bufferBytes("visibility") / 8) +
+            " samples, more than the device's largest texel buffer (" + std::to_string(texels) + " elements)";
+    return false;
+  }
+  if ((plan.simulate || compute) && plan.particleCount > texels) {
     error = "the scene has " + std::to_string(plan.particleCount) +
             " particles, more than the device's largest texel buffer (" + std::to_string(texels) + " elements)";
     return false;
@@ -166,17 +173,30 @@ Created createApp(App& app, const AppOptions& options, std::string& error) {
   app.surface = surface;
   if (!vk::createDevice(app.context, options.context, surface, error))
     return options.context.deviceIndex >= 0 ? Created::BadInput : Created::Failed;
-  // Auto: what `strands bench --sweep` measured faster (it times both). On lavapipe the geometry
-  // shader wins at 10k strands (736 against 750 ms at 1280x720, 378 against 487 at 640x360; at 1k
-  // strands the two are within noise); no other device has been measured yet, so the geometry path
-  // is the default everywhere.
-  if (app.scene.expansion == hair::Expansion::Auto) app.scene.expansion = hair::Expansion::Geometry;
-  app.plan = hair::makePlan(app.scene, app.assets.strands, app.assets.headMesh,
-                            vk::samplesAtMost(app.context, app.scene.msaa), options.diagnostics);
+  // Auto: what `strands bench --sweep` measured faster (it times all three). On lavapipe the
+  // compute rasterizer wins by far (figures in the README); no GPU has been measured yet, so GPUs
+  // keep the geometry shader.
+  // Where the visibility buffer (8 bytes per sample) would not fit one storage buffer, Auto keeps the
+  // geometry shader.
+  bool cpu = app.context.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+  VkSampleCountFlagBits samples = vk::samplesAtMost(app.context, app.scene.msaa);
+  uint64_t keys = uint64_t(app.scene.width) * app.scene.height * samples;
+  bool keysFit = keys * 8 <= app.context.properties.limits.maxStorageBufferRange &&
+                 keys <= app.context.properties.limits.maxTexelBufferElements;
+  if (app.scene.expansion == hair::Expansion::Auto)
+    app.scene.expansion =
+        cpu && app.context.bufferInt64Atomics && keysFit ? hair::Expansion::Compute : hair::Expansion::Geometry;
+  if (app.scene.expansion == hair::Expansion::Compute && !app.context.bufferInt64Atomics) {
+    error = "expansion compute needs 64-bit buffer atomics (shaderInt64 and shaderBufferInt64Atomics), which " +
+            app.context.deviceName + " does not offer; use geometry or vertex";
+    return Created::BadInput;
+  }
+  app.plan = hair::makePlan(app.scene, app.assets.strands, app.assets.headMesh, samples, options.diagnostics);
   app.energyFloor = energyFloor(app.scene, app.assets.strands);
   if (!fitsDevice(app.context, app.plan, error)) return Created::BadInput;
   app.simulation = hair::createSimulation(app.context, app.plan, app.assets.strands, app.scene.colliders);
-  app.renderer = hair::createRenderer(app.context, app.plan, app.assets.strands, app.assets.headMesh, app.scene);
+  app.renderer =
+      hair::createRenderer(app.context, app.plan, app.assets.strands, app.assets.headMesh, app.scene, app.simulation);
   createFrames(app);
   return Created::Ok;
 }

@@ -120,15 +120,16 @@ const std::vector<Flag>& flags() {
          return std::string();
        }},
       {"--expansion", "view render bench plan", "MODE",
-       "segments to quads: auto (per device), geometry (geometry shader) or vertex (vertex shader)",
+       "segments to pixels: auto (per device), geometry (geometry shader), vertex (vertex shader) or "
+       "compute (compute rasterizer)",
        [](Options& o, const std::string& v) {
-         const char* names[] = {"auto", "geometry", "vertex"};
-         for (int i = 0; i < 3; ++i)
+         const char* names[] = {"auto", "geometry", "vertex", "compute"};
+         for (int i = 0; i < 4; ++i)
            if (v == names[i]) {
              o.scene.expansion = hair::Expansion(i);
              return std::string();
            }
-         return "must be auto, geometry or vertex" + got(v);
+         return "must be auto, geometry, vertex or compute" + got(v);
        }},
       {"--no-collision", "view render bench plan", nullptr, "strands pass through the head",
        [](Options& o, const std::string&) { o.scene.colliders.clear(); return std::string(); }},

@@ -141,6 +141,8 @@ int runPlan(const Options& options) {
   nlohmann::json plan = hair::planToJson(hair::makePlan(options.scene, assets.strands, assets.headMesh, samples));
   plan["scene"] = options.scenePath.empty() ? "built-in default" : options.scenePath;
   plan["msaa_samples"] = samples;
+  if (options.scene.expansion == hair::Expansion::Auto)
+    plan["expansion"] = "auto: the device decides (compute on lavapipe, geometry on GPUs); planned here as geometry";
   std::printf("%s\n", plan.dump(2).c_str());
   return kExitOk;
 }

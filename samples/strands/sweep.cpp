@@ -6,6 +6,7 @@
 #include "plot.h"
 #include "stats.h"
 
+#include "hair/scene_file.h"
 #include "vk/check.h"
 #include "vk/resources.h"
 
@@ -96,10 +97,12 @@ Row runRow(const Options& options, hair::Scene scene, bool render, double bandwi
   if (render) {
     uint64_t pixels = uint64_t(scene.width) * scene.height;
     double targetBytes = double(pixels) * 4.0 * (2.0 * app.plan.samples + 1.0); // colour + depth samples, resolve
+    if (app.plan.expansion == hair::Expansion::Compute) // the 64-bit keys, cleared and read once each
+      targetBytes += double(pixels) * app.plan.samples * 8.0 * 2.0;
     row.json.update({{"width", scene.width},
                      {"height", scene.height},
                      {"msaa_samples", app.plan.samples},
-                     {"expansion", app.plan.expansion == hair::Expansion::Vertex ? "vertex" : "geometry"},
+                     {"expansion", hair::expansionName(app.plan.expansion)},
                      {"particles_per_second", particles / seconds},
                      {"bytes_per_second", targetBytes / seconds},
                      {"bandwidth_fraction", targetBytes / seconds / bandwidth}});
@@ -220,10 +223,11 @@ int runSweep(const Options& options) {
       result["simulation"].push_back(r);
     }
   std::vector<std::pair<uint32_t, uint32_t>> sizes = {{640, 360}, {1280, 720}};
-  // Both expansions of the same quads, so that `--expansion auto` can be a measured choice per device.
+  // All three ways to draw the same quads, so that `--expansion auto` can be a measured choice per
+  // device (the compute rasterizer's rows are skipped, with the reason, where it cannot run).
   for (uint32_t count : options.quick ? std::vector<uint32_t>{1000} : std::vector<uint32_t>{1000, 10000})
     for (auto [width, height] : sizes)
-      for (hair::Expansion expansion : {hair::Expansion::Geometry, hair::Expansion::Vertex}) {
+      for (hair::Expansion expansion : {hair::Expansion::Geometry, hair::Expansion::Vertex, hair::Expansion::Compute}) {
         hair::Scene scene = options.scene;
         scene.strands.count = count;
         scene.width = width;
@@ -231,7 +235,7 @@ int runSweep(const Options& options) {
         scene.expansion = expansion;
         Row row = runRow(options, scene, true, bandwidth);
         if (!row.ok) continue;
-        std::printf("rendering %u strands at %ux%u, %s shader: %.3f ms median, %.3f p95\n", count, width, height,
+        std::printf("rendering %u strands at %ux%u, %s: %.3f ms median, %.3f p95\n", count, width, height,
                     row.json["expansion"].get<std::string>().c_str(), row.json["median_ms"].get<double>(),
                     row.json["p95_ms"].get<double>());
         result["rendering"].push_back(row.json);

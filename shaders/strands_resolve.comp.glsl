@@ -1,0 +1,93 @@
+// The compute rasterizer, second half: per pixel, each MSAA sample shows the nearest strand that
+// strands_raster.comp.glsl kept for it when that strand is nearer than the head there, else the
+// head pass's own sample. Each strand is shaded once per pixel at the pixel centre, as a
+// multisampled fragment shader is, with the attributes interpolated along its segment
+// (perspective-correct), and every sample is clamped and quantized to 8 bits before the average,
+// as a multisample resolve of an RGBA8 attachment does. Pixels no strand covers keep the head
+// pass's resolve. Built twice: multisampled, and with -DSINGLE_SAMPLE, where the head pass drew
+// into the resolved image itself.
+#version 460
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_samplerless_texture_functions : require
+#include "shared.h"
+
+layout(local_size_x = kResolveLocalSize, local_size_y = kResolveLocalSize) in;
+layout(constant_id = 8) const uint kSamples = 4; // kSpecSamples: 1, 2, 4 or 8
+
+layout(binding = kBindingVisibilityIn) uniform usamplerBuffer visibility; // x segment, y depth bits
+#ifdef SINGLE_SAMPLE
+layout(binding = kBindingHeadDepth) uniform texture2D headDepth;
+#else
+layout(binding = kBindingHeadColor) uniform texture2DMS headColor;
+layout(binding = kBindingHeadDepth) uniform texture2DMS headDepth;
+#endif
+layout(binding = kBindingResolved, rgba8) uniform image2D resolved;
+
+layout(push_constant) uniform Push { DrawParams draw; };
+
+#include "safe_math.glsl"
+#include "strand_texels.glsl" // the strands' buffers, read as texels
+#include "strand_quad.glsl"
+#include "strand_shading.glsl"
+
+vec3 headSample(ivec2 pixel, int s) {
+#ifdef SINGLE_SAMPLE
+  return imageLoad(resolved, pixel).rgb;
+#else
+  return texelFetch(headColor, pixel, s).rgb;
+#endif
+}
+
+float headSampleDepth(ivec2 pixel, int s) {
+  return texelFetch(headDepth, pixel, s).r; // the single-sample texelFetch's third argument is the level, 0
+}
+
+// The segment's colour at the pixel centre, clamped and quantized as an RGBA8 sample.
+vec3 shadeSegment(uint segment, vec2 centre) {
+  uvec2 particle = segmentParticles(segment);
+  vec3 x0 = particlePosition(particle.x), x1 = particlePosition(particle.y);
+  vec3 direction = safeNormalize(x1 - x0, vec3(0.0, -1.0, 0.0));
+  StrandFrame frame0 = strandFrame(x0, particleTangent(particle.x), direction);
+  StrandFrame frame1 = strandFrame(x1, particleTangent(particle.y), direction);
+  vec4 clip0 = draw.viewProjection * vec4(x0, 1.0), clip1 = draw.viewProjection * vec4(x1, 1.0);
+  vec2 size = vec2(draw.width, draw.height);
+  vec2 screen0 = (clip0.xy / clip0.w * 0.5 + 0.5) * size, screen1 = (clip1.xy / clip1.w * 0.5 + 0.5) * size;
+  vec2 delta = screen1 - screen0;
+  float onScreen = clamp(dot(centre - screen0, delta) / max(dot(delta, delta), 1e-12), 0.0, 1.0);
+  float t = onScreen / clip1.w / ((1.0 - onScreen) / clip0.w + onScreen / clip1.w); // perspective-correct
+  ParticleAttributes attributes0 = particleAttributes(particle.x), attributes1 = particleAttributes(particle.y);
+  vec2 strandCoord = vec2((float(attributes0.strandIndex) + 0.5) / draw.widthCount.z,
+                          mix(attributes0.rootDistance, attributes1.rootDistance, t));
+  vec3 color = shadeStrand(mix(frame0.tangent, frame1.tangent, t), mix(frame0.normal, frame1.normal, t),
+                           mix(x0, x1, t), strandCoord);
+  return round(clamp(color, 0.0, 1.0) * 255.0) / 255.0;
+}
+
+void main() {
+  ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
+  if (pixel.x >= int(draw.width) || pixel.y >= int(draw.height)) return;
+  uint base = (uint(pixel.y) * draw.width + uint(pixel.x)) * kSamples;
+  uint strand[8];
+  uint strands = 0u;
+  for (uint s = 0u; s < kSamples; ++s) {
+    uvec2 key = texelFetch(visibility, int(base + s)).xy; // all ones (no strand) has NaN depth: fails the test
+    bool visible = uintBitsToFloat(key.y) < headSampleDepth(pixel, int(s));
+    strand[s] = visible ? key.x : ~0u;
+    strands += visible ? 1u : 0u;
+  }
+  if (strands == 0u) return;
+  vec3 sum = vec3(0.0), shaded = vec3(0.0);
+  uint shadedSegment = ~0u;
+  for (uint s = 0u; s < kSamples; ++s) {
+    if (strand[s] == ~0u) {
+      sum += headSample(pixel, int(s));
+      continue;
+    }
+    if (strand[s] != shadedSegment) {
+      shadedSegment = strand[s];
+      shaded = shadeSegment(shadedSegment, vec2(pixel) + 0.5);
+    }
+    sum += shaded;
+  }
+  imageStore(resolved, pixel, vec4(sum / float(kSamples), 1.0));
+}
