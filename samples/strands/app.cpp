@@ -175,23 +175,27 @@ Created createApp(App& app, const AppOptions& options, std::string& error) {
     return options.context.deviceIndex >= 0 ? Created::BadInput : Created::Failed;
   // Auto: what `strands bench --sweep` measured faster (it times all three). On lavapipe the
   // compute rasterizer wins by far (figures in the README); no GPU has been measured yet, so GPUs
-  // keep the geometry shader.
-  // Where the visibility buffer (8 bytes per sample) would not fit one storage buffer, Auto keeps the
-  // geometry shader.
-  bool cpu = app.context.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+  // keep the geometry shader, as does a scene whose compute plan would not fit the device (its
+  // visibility buffer holds 8 bytes per sample).
   VkSampleCountFlagBits samples = vk::samplesAtMost(app.context, app.scene.msaa);
-  uint64_t keys = uint64_t(app.scene.width) * app.scene.height * samples;
-  bool keysFit = keys * 8 <= app.context.properties.limits.maxStorageBufferRange &&
-                 keys <= app.context.properties.limits.maxTexelBufferElements;
-  if (app.scene.expansion == hair::Expansion::Auto)
-    app.scene.expansion =
-        cpu && app.context.bufferInt64Atomics && keysFit ? hair::Expansion::Compute : hair::Expansion::Geometry;
+  auto plan = [&](hair::Expansion expansion) {
+    app.scene.expansion = expansion;
+    app.plan = hair::makePlan(app.scene, app.assets.strands, app.assets.headMesh, samples, options.diagnostics);
+  };
+  bool cpu = app.context.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
+  if (app.scene.expansion == hair::Expansion::Auto) {
+    plan(cpu && app.context.bufferInt64Atomics ? hair::Expansion::Compute : hair::Expansion::Geometry);
+    std::string unused;
+    if (app.scene.expansion == hair::Expansion::Compute && !fitsDevice(app.context, app.plan, unused))
+      plan(hair::Expansion::Geometry);
+  } else {
+    plan(app.scene.expansion);
+  }
   if (app.scene.expansion == hair::Expansion::Compute && !app.context.bufferInt64Atomics) {
     error = "expansion compute needs 64-bit buffer atomics (shaderInt64 and shaderBufferInt64Atomics), which " +
             app.context.deviceName + " does not offer; use geometry or vertex";
     return Created::BadInput;
   }
-  app.plan = hair::makePlan(app.scene, app.assets.strands, app.assets.headMesh, samples, options.diagnostics);
   app.energyFloor = energyFloor(app.scene, app.assets.strands);
   if (!fitsDevice(app.context, app.plan, error)) return Created::BadInput;
   app.simulation = hair::createSimulation(app.context, app.plan, app.assets.strands, app.scene.colliders);
