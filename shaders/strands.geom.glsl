@@ -11,15 +11,7 @@ layout(triangle_strip, max_vertices = 4) out;
 layout(location = 0) in vec3 inTangent[];
 layout(location = 1) in vec2 inStrandCoord[];
 
-layout(location = 0) out vec3 outTangent; // what strands.frag.glsl reads
-layout(location = 1) out vec3 outNormal;
-layout(location = 2) out vec3 outWorld;
-layout(location = 3) out vec2 outStrandCoord;
-
-layout(push_constant) uniform Push { DrawParams draw; };
-
-#include "safe_math.glsl"
-#include "strand_quad.glsl"
+#include "strand_quad_outputs.glsl" // the outputs, the draw constants and the quad corner
 
 void main() {
   vec3 segment = gl_in[1].gl_Position.xyz - gl_in[0].gl_Position.xyz;

@@ -11,15 +11,7 @@ layout(std430, binding = kBindingRenderTangents) readonly buffer Tangents { uint
 layout(std430, binding = kBindingRenderAttributes) readonly buffer Attributes { ParticleAttributes attributes[]; };
 layout(std430, binding = kBindingRenderSegments) readonly buffer Segments { uint segmentParticles[]; };
 
-layout(location = 0) out vec3 outTangent; // what strands.frag.glsl reads
-layout(location = 1) out vec3 outNormal;
-layout(location = 2) out vec3 outWorld;
-layout(location = 3) out vec2 outStrandCoord;
-
-layout(push_constant) uniform Push { DrawParams draw; };
-
-#include "safe_math.glsl"
-#include "strand_quad.glsl"
+#include "strand_quad_outputs.glsl" // the outputs, the draw constants and the quad corner
 
 void main() {
   const int corners[6] = int[6](0, 1, 2, 2, 1, 3); // the geometry shader's strip as two triangles
