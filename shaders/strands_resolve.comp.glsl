@@ -67,27 +67,33 @@ void main() {
   ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
   if (pixel.x >= int(draw.width) || pixel.y >= int(draw.height)) return;
   uint base = (uint(pixel.y) * draw.width + uint(pixel.x)) * kSamples;
-  uint strand[8];
-  uint strands = 0u;
+  // The distinct segments the samples show, each with how many samples show it; the head's
+  // samples are summed as they are read.
+  uint segment[kSamples];
+  uint count[kSamples];
+  uint segments = 0u;
+  vec3 sum = vec3(0.0);
   for (uint s = 0u; s < kSamples; ++s) {
     uvec2 key = texelFetch(visibility, int(base + s)).xy; // all ones (no strand) has NaN depth: fails the test
-    bool visible = uintBitsToFloat(key.y) < headSampleDepth(pixel, int(s));
-    strand[s] = visible ? key.x : ~0u;
-    strands += visible ? 1u : 0u;
-  }
-  if (strands == 0u) return;
-  vec3 sum = vec3(0.0), shaded = vec3(0.0);
-  uint shadedSegment = ~0u;
-  for (uint s = 0u; s < kSamples; ++s) {
-    if (strand[s] == ~0u) {
+    if (!(uintBitsToFloat(key.y) < headSampleDepth(pixel, int(s)))) {
       sum += headSample(pixel, int(s));
       continue;
     }
-    if (strand[s] != shadedSegment) {
-      shadedSegment = strand[s];
-      shaded = shadeSegment(shadedSegment, vec2(pixel) + 0.5);
+    bool known = false;
+    for (uint i = 0u; i < s; ++i) {
+      bool same = i < segments && segment[i] == key.x;
+      count[i] += same ? 1u : 0u;
+      known = known || same;
     }
-    sum += shaded;
+    if (!known) {
+      segment[segments] = key.x;
+      count[segments] = 1u;
+      ++segments;
+    }
   }
+  if (segments == 0u) return;
+  // Lavapipe runs both sides of a branch for all its lanes, but a loop only as often as its
+  // busiest lane needs: each distinct segment is shaded once.
+  for (uint i = 0u; i < segments; ++i) sum += float(count[i]) * shadeSegment(segment[i], vec2(pixel) + 0.5);
   imageStore(resolved, pixel, vec4(sum / float(kSamples), 1.0));
 }
