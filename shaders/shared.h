@@ -57,10 +57,22 @@ SHARED_CONST kBindingHeadColor = 10;       // the multisampled colour attachment
 SHARED_CONST kBindingHeadDepth = 11;       // the depth attachment (sampled)
 SHARED_CONST kBindingResolved = 12;        // the RGBA8 resolved image (storage)
 SHARED_CONST kBindingVisibilityIn = 13;    // the same keys as a uniform texel buffer (RG32UI), for the resolve
+SHARED_CONST kBindingTiles = 14;           // TilesHeader, then uint[tiles] marks, then uint[tiles] listed tiles
 
-// Workgroup sizes of the compute rasterizer: one invocation per segment, then 8 x 8 pixels.
+// Workgroup sizes of the compute rasterizer: one invocation per segment, one workgroup that lists
+// the marked tiles, then a tile of 8 x 8 pixels.
 SHARED_CONST kRasterLocalSize = 64;
+SHARED_CONST kListLocalSize = 64;
 SHARED_CONST kResolveLocalSize = 8;
+
+// The screen's tiles of kResolveLocalSize pixels square, row-major: the raster pass marks every
+// tile a segment may touch, and the resolve runs on the marked tiles only (lavapipe runs a shader's
+// every instruction for pixels no strand covers too). Marks and header are cleared every frame.
+struct TilesHeader {
+  uint dispatch[3]; // VkDispatchIndirectCommand of the resolve: marked tiles (at most 65535), 1, 1
+  uint listed;      // marked tiles
+};
+SHARED_CONST kTilesHeaderUints = 4;
 
 // The procedural head sphere: a UV sphere of kHeadStacks x kHeadSlices quads.
 SHARED_CONST kHeadStacks = 32;

@@ -26,6 +26,7 @@ layout(push_constant) uniform Push { DrawParams draw; };
 #include "safe_math.glsl"
 #include "strand_texels.glsl" // the strands' buffers, read as texels
 #include "strand_quad.glsl"
+#include "strands_tiles.glsl"
 
 // Vulkan's standard sample locations (the spec's table), as fractions of the pixel.
 vec2 samplePosition(uint s) {
@@ -106,6 +107,15 @@ void rasterize(uint segment) {
   float lineMin = min(q0.x, q1.x), lineMax = max(q0.x, q1.x);
   int u0 = int(clamp(floor(lineMin - halfExtent.x), 0.0, extent.x));
   int u1 = int(clamp(floor(lineMax + halfExtent.x), -1.0, extent.x - 1.0));
+  // Mark the tiles of the walk's bounds (every row's span lies within them) for the resolve.
+  int vLow = int(clamp(floor(min(q0.y, q1.y) - halfExtent.y), 0.0, extent.y));
+  int vHigh = int(clamp(floor(max(q0.y, q1.y) + halfExtent.y), -1.0, extent.y - 1.0));
+  uint columns = tileGrid().x;
+  for (int tu = u0 / int(kResolveLocalSize); u0 <= u1 && tu <= u1 / int(kResolveLocalSize); ++tu)
+    for (int tv = vLow / int(kResolveLocalSize); vLow <= vHigh && tv <= vHigh / int(kResolveLocalSize); ++tv) {
+      uvec2 tile = yMajor ? uvec2(tv, tu) : uvec2(tu, tv);
+      tiles.data[tile.y * columns + tile.x] = 1u;
+    }
   uint64_t id = uint64_t(segment);
   for (int u = u0; u <= u1; ++u) {
     float a = clamp(float(u) - halfExtent.x, lineMin, lineMax);

@@ -29,6 +29,7 @@ layout(push_constant) uniform Push { DrawParams draw; };
 #include "strand_texels.glsl" // the strands' buffers, read as texels
 #include "strand_quad.glsl"
 #include "strand_shading.glsl"
+#include "strands_tiles.glsl"
 
 vec3 headSample(ivec2 pixel, int s) {
 #ifdef SINGLE_SAMPLE
@@ -63,8 +64,9 @@ vec3 shadeSegment(uint segment, vec2 centre) {
   return round(clamp(color, 0.0, 1.0) * 255.0) / 255.0;
 }
 
-void main() {
-  ivec2 pixel = ivec2(gl_GlobalInvocationID.xy);
+void resolveTile(uint tile) {
+  uvec2 grid = tileGrid();
+  ivec2 pixel = ivec2(uvec2(tile % grid.x, tile / grid.x) * kResolveLocalSize + gl_LocalInvocationID.xy);
   if (pixel.x >= int(draw.width) || pixel.y >= int(draw.height)) return;
   uint base = (uint(pixel.y) * draw.width + uint(pixel.x)) * kSamples;
   // The distinct segments the samples show, each with how many samples show it; the head's
@@ -96,4 +98,10 @@ void main() {
   // busiest lane needs: each distinct segment is shaded once.
   for (uint i = 0u; i < segments; ++i) sum += float(count[i]) * shadeSegment(segment[i], vec2(pixel) + 0.5);
   imageStore(resolved, pixel, vec4(sum / float(kSamples), 1.0));
+}
+
+// One workgroup per tile the raster pass marked (strands_list.comp.glsl listed them).
+void main() {
+  uint count = tileCount();
+  for (uint k = gl_WorkGroupID.x; k < tiles.header.listed; k += gl_NumWorkGroups.x) resolveTile(tiles.data[count + k]);
 }

@@ -68,13 +68,16 @@ void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
     std::pair<std::string, uint32_t> lobe = {"secondary_lobe", plan.secondaryLobe ? 1u : 0u};
     if (plan.expansion == Expansion::Compute) {
       plan.pipelines.push_back({"strands_raster", {"strands_raster.comp"}, {{"samples", samples}}});
+      plan.pipelines.push_back({"strands_list", {"strands_list.comp"}, {}});
       plan.pipelines.push_back({"strands_resolve",
                                 {samples > 1 ? "strands_resolve.comp" : "strands_resolve_single.comp"},
                                 {{"samples", samples}, lobe}});
-      pass.pipelines.push_back("strands_raster");
-      pass.pipelines.push_back("strands_resolve");
-      pass.dispatchesPerFrame = 2;
+      pass.pipelines.insert(pass.pipelines.end(), {"strands_raster", "strands_list", "strands_resolve"});
+      pass.dispatchesPerFrame = 3;
       plan.buffers.push_back({"visibility", pixels * samples * sizeof(uint64_t)});
+      uint64_t tiles = uint64_t((scene.width + gpu::kResolveLocalSize - 1) / gpu::kResolveLocalSize) *
+                       ((scene.height + gpu::kResolveLocalSize - 1) / gpu::kResolveLocalSize);
+      plan.buffers.push_back({"tiles", (gpu::kTilesHeaderUints + 2 * tiles) * sizeof(uint32_t)});
     } else {
       std::vector<std::string> shaders = {"strands.vert", "strands.geom", "strands.frag"};
       if (plan.expansion == Expansion::Vertex) shaders = {"strands_quad.vert", "strands.frag"};

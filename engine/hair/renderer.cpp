@@ -82,9 +82,10 @@ VkPipeline createHeadPipeline(const vk::Context& context, const StrandRenderer& 
   return pipeline;
 }
 
-// The compute rasterizer's two pipelines share one layout: the raster pass reads the strands and
-// writes the visibility buffer, the resolve pass reads both, the material, the textures and the
-// head pass's samples, and writes the resolved image.
+// The compute rasterizer's three pipelines share one layout: the raster pass reads the strands and
+// writes the visibility buffer and the tile marks, the list pass lists the marked tiles, and the
+// resolve pass reads the strands, the keys, the list, the material, the textures and the head
+// pass's samples, and writes the resolved image.
 void createComputePipelines(const vk::Context& context, const FramePlan& plan, StrandRenderer& renderer) {
   const VkShaderStageFlags compute = VK_SHADER_STAGE_COMPUTE_BIT;
   const VkDescriptorType storage = VK_DESCRIPTOR_TYPE_STORAGE_BUFFER;
@@ -96,6 +97,7 @@ void createComputePipelines(const vk::Context& context, const FramePlan& plan, S
       {gpu::kBindingRenderSegments, texels, compute},
       {gpu::kBindingVisibility, storage, compute},
       {gpu::kBindingVisibilityIn, texels, compute},
+      {gpu::kBindingTiles, storage, compute},
       {gpu::kBindingMaterial, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, compute},
       {gpu::kBindingStrandTexture, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, compute},
       {gpu::kBindingBaseTexture, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, compute},
@@ -109,6 +111,9 @@ void createComputePipelines(const vk::Context& context, const FramePlan& plan, S
   constants.set(gpu::kSpecSamples, plan.samples);
   VkShaderModule raster = vk::loadShader(context, plan.pipeline("strands_raster")->shaders.front());
   renderer.rasterPipeline = vk::createComputePipeline(context, renderer.computeLayout, raster, constants);
+  VkShaderModule list = vk::loadShader(context, plan.pipeline("strands_list")->shaders.front());
+  renderer.listPipeline = vk::createComputePipeline(context, renderer.computeLayout, list, vk::SpecConstants{});
+  vkDestroyShaderModule(context.device, list, nullptr);
   constants.set(gpu::kSpecSecondaryLobe, plan.secondaryLobe ? 1 : 0);
   VkShaderModule resolve = vk::loadShader(context, plan.pipeline("strands_resolve")->shaders.front());
   renderer.resolvePipeline = vk::createComputePipeline(context, renderer.computeLayout, resolve, constants);
@@ -193,6 +198,9 @@ StrandRenderer createRenderer(const vk::Context& context, const FramePlan& plan,
   if (compute) {
     renderer.visibility =
         vk::createDeviceBuffer(context, plan.bufferBytes("visibility"), storage | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+    renderer.tiles = vk::createDeviceBuffer(
+        context, plan.bufferBytes("tiles"),
+        VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
     renderer.texelViews[0] = vk::createTexelView(context, simulation.positions, VK_FORMAT_R32G32B32A32_SFLOAT);
     renderer.texelViews[1] = vk::createTexelView(context, simulation.tangents, VK_FORMAT_R32_UINT);
     renderer.texelViews[2] = vk::createTexelView(context, renderer.attributes, VK_FORMAT_R32G32_UINT);
@@ -207,6 +215,7 @@ void destroyRenderer(const vk::Context& context, StrandRenderer& renderer) {
   vkDestroyPipeline(context.device, renderer.strandPipeline, nullptr);
   vkDestroyPipeline(context.device, renderer.headPipeline, nullptr);
   vkDestroyPipeline(context.device, renderer.rasterPipeline, nullptr);
+  vkDestroyPipeline(context.device, renderer.listPipeline, nullptr);
   vkDestroyPipeline(context.device, renderer.resolvePipeline, nullptr);
   vkDestroyPipelineLayout(context.device, renderer.layout, nullptr);
   vkDestroyPipelineLayout(context.device, renderer.computeLayout, nullptr);
@@ -219,7 +228,8 @@ void destroyRenderer(const vk::Context& context, StrandRenderer& renderer) {
                            &renderer.target.depth, &renderer.target.color})
     if (image->image) vk::destroyImage(context, *image);
   for (vk::Buffer* buffer : {&renderer.indices, &renderer.attributes, &renderer.material, &renderer.meshPositions,
-                             &renderer.meshNormals, &renderer.meshIndices, &renderer.visibility})
+                             &renderer.meshNormals, &renderer.meshIndices, &renderer.visibility,
+                             &renderer.tiles})
     if (buffer->buffer) vk::destroyBuffer(context, *buffer);
   renderer = StrandRenderer{};
 }
@@ -369,35 +379,43 @@ std::vector<VkWriteDescriptorSet> strandTexelWrites(const StrandRenderer& render
           vk::uniformTexelBufferWrite(gpu::kBindingRenderSegments, &renderer.texelViews[3])};
 }
 
-// The compute rasterizer's first pass, before the head's render pass: every sample back to "no
-// strand", then each segment's nearest samples kept.
+// The compute rasterizer's first passes, before the head's render pass: every sample back to "no
+// strand" and every tile unmarked, then each segment's nearest samples kept and its tiles marked,
+// then the marked tiles listed.
 void rasterizeStrands(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
                       const gpu::DrawParams& draw) {
-  const VkBuffer visibility = renderer.visibility.buffer;
-  const VkAccessFlags2 atomics = VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT;
-  // Last frame's resolve read the keys.
-  vk::bufferBarrier(cmd, visibility, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_NONE,
+  const VkPipelineStageFlags2 compute = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
+  const VkAccessFlags2 readWrite = VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT;
+  // Last frame's resolve (and its indirect dispatch) read the keys and the tiles.
+  vk::memoryBarrier(cmd, compute | VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT, VK_ACCESS_2_NONE,
                     VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
-  vkCmdFillBuffer(cmd, visibility, 0, VK_WHOLE_SIZE, 0xFFFFFFFFu);
-  vk::bufferBarrier(cmd, visibility, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                    VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, atomics);
-  VkDescriptorBufferInfo keys = {visibility, 0, VK_WHOLE_SIZE};
+  vkCmdFillBuffer(cmd, renderer.visibility.buffer, 0, VK_WHOLE_SIZE, 0xFFFFFFFFu);
+  uint64_t tileCount = uint64_t(vk::groupCount(draw.width, gpu::kResolveLocalSize)) *
+                       vk::groupCount(draw.height, gpu::kResolveLocalSize);
+  vkCmdFillBuffer(cmd, renderer.tiles.buffer, 0, (gpu::kTilesHeaderUints + tileCount) * sizeof(uint32_t), 0u);
+  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, compute, readWrite);
+  VkDescriptorBufferInfo keys = {renderer.visibility.buffer, 0, VK_WHOLE_SIZE};
+  VkDescriptorBufferInfo tiles = {renderer.tiles.buffer, 0, VK_WHOLE_SIZE};
   std::vector<VkWriteDescriptorSet> writes = strandTexelWrites(renderer);
   writes.push_back(vk::storageBufferWrite(gpu::kBindingVisibility, &keys));
-  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.rasterPipeline);
+  writes.push_back(vk::storageBufferWrite(gpu::kBindingTiles, &tiles));
   context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.computeLayout, 0, uint32_t(writes.size()),
                                writes.data());
   vkCmdPushConstants(cmd, renderer.computeLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(draw), &draw);
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.rasterPipeline);
   // The shader loops over segments, so a group count within the device's limit covers them all.
   uint32_t groups = std::min(vk::groupCount(draw.segmentCount, gpu::kRasterLocalSize),
                              context.properties.limits.maxComputeWorkGroupCount[0]);
   vkCmdDispatch(cmd, groups, 1, 1);
-  vk::bufferBarrier(cmd, visibility, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, atomics,
-                    VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+  vk::memoryBarrier(cmd, compute, readWrite, compute, readWrite);
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.listPipeline);
+  vkCmdDispatch(cmd, 1, 1, 1);
+  vk::memoryBarrier(cmd, compute, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, compute | VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT,
+                    VK_ACCESS_2_SHADER_READ_BIT | VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT);
 }
 
-// The compute rasterizer's second pass, after the head's render pass: shade the kept samples over
-// the head's and write the resolved image, left ready to copy.
+// The compute rasterizer's last pass, after the head's render pass: shade the kept samples of the
+// marked tiles over the head's and write the resolved image, left ready to copy.
 void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
                     const gpu::DrawParams& draw) {
   const RenderTarget& target = renderer.target;
@@ -415,6 +433,7 @@ void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const Stran
                    VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, compute,
                    VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
   VkDescriptorBufferInfo material = {renderer.material.buffer, 0, VK_WHOLE_SIZE};
+  VkDescriptorBufferInfo tiles = {renderer.tiles.buffer, 0, VK_WHOLE_SIZE};
   VkDescriptorImageInfo images[] = {{renderer.sampler, renderer.strandTexture.view, readOnly},
                                     {renderer.sampler, renderer.baseTexture.view, readOnly},
                                     {VK_NULL_HANDLE, target.depth.view, readOnly},
@@ -423,6 +442,7 @@ void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const Stran
   std::vector<VkWriteDescriptorSet> writes = strandTexelWrites(renderer);
   for (VkWriteDescriptorSet write :
        {vk::uniformTexelBufferWrite(gpu::kBindingVisibilityIn, &renderer.texelViews[4]),
+        vk::storageBufferWrite(gpu::kBindingTiles, &tiles),
         vk::uniformBufferWrite(gpu::kBindingMaterial, &material),
         vk::sampledImageWrite(gpu::kBindingStrandTexture, &images[0]),
         vk::sampledImageWrite(gpu::kBindingBaseTexture, &images[1]),
@@ -435,8 +455,7 @@ void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const Stran
   context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.computeLayout, 0, uint32_t(writes.size()),
                                writes.data());
   vkCmdPushConstants(cmd, renderer.computeLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(draw), &draw);
-  vkCmdDispatch(cmd, vk::groupCount(draw.width, gpu::kResolveLocalSize),
-                vk::groupCount(draw.height, gpu::kResolveLocalSize), 1);
+  vkCmdDispatchIndirect(cmd, renderer.tiles.buffer, 0); // the list pass wrote the marked tiles' count
   vk::imageBarrier(cmd, target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_GENERAL,
                    VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, compute, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
                    VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_READ_BIT);

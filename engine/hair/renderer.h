@@ -30,11 +30,13 @@ struct StrandRenderer {
   VkPipelineLayout layout = VK_NULL_HANDLE; // shared by both pipelines
   VkPipeline strandPipeline = VK_NULL_HANDLE;
   VkPipeline headPipeline = VK_NULL_HANDLE;                // sphere or mesh, per the plan
-  VkDescriptorSetLayout computeSetLayout = VK_NULL_HANDLE; // the compute rasterizer's two pipelines
+  VkDescriptorSetLayout computeSetLayout = VK_NULL_HANDLE; // the compute rasterizer's three pipelines
   VkPipelineLayout computeLayout = VK_NULL_HANDLE;
   VkPipeline rasterPipeline = VK_NULL_HANDLE;
+  VkPipeline listPipeline = VK_NULL_HANDLE;
   VkPipeline resolvePipeline = VK_NULL_HANDLE;
   vk::Buffer visibility; // a 64-bit key per sample, cleared every frame
+  vk::Buffer tiles;      // the tiles the raster pass marks (shared.h TilesHeader), cleared every frame
   // Texel views the compute rasterizer reads through: positions, tangents, attributes, segment
   // indices, visibility.
   VkBufferView texelViews[5] = {};
