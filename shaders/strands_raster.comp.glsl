@@ -114,7 +114,7 @@ void rasterize(uint segment) {
   for (int tu = u0 / int(kResolveLocalSize); u0 <= u1 && tu <= u1 / int(kResolveLocalSize); ++tu)
     for (int tv = vLow / int(kResolveLocalSize); vLow <= vHigh && tv <= vHigh / int(kResolveLocalSize); ++tv) {
       uvec2 tile = yMajor ? uvec2(tv, tu) : uvec2(tu, tv);
-      tiles.data[tile.y * columns + tile.x] = 1u;
+      atomicOr(tiles.data[tile.y * columns + tile.x], 1u); // many segments mark a tile
     }
   uint64_t id = uint64_t(segment);
   for (int u = u0; u <= u1; ++u) {
