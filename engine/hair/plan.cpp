@@ -75,8 +75,7 @@ void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
       pass.pipelines.insert(pass.pipelines.end(), {"strands_raster", "strands_list", "strands_resolve"});
       pass.dispatchesPerFrame = 3;
       plan.buffers.push_back({"visibility", pixels * samples * sizeof(uint64_t)});
-      uint64_t tiles = uint64_t((scene.width + gpu::kResolveLocalSize - 1) / gpu::kResolveLocalSize) *
-                       ((scene.height + gpu::kResolveLocalSize - 1) / gpu::kResolveLocalSize);
+      uint64_t tiles = tileCount(scene.width, scene.height);
       plan.buffers.push_back({"tiles", (gpu::kTilesHeaderUints + 2 * tiles) * sizeof(uint32_t)});
     } else {
       std::vector<std::string> shaders = {"strands.vert", "strands.geom", "strands.frag"};
@@ -116,6 +115,11 @@ const PipelinePlan* FramePlan::pipeline(const std::string& name) const {
   for (const PipelinePlan& entry : pipelines)
     if (entry.name == name) return &entry;
   return nullptr;
+}
+
+uint64_t tileCount(uint32_t width, uint32_t height) {
+  const uint64_t size = gpu::kResolveLocalSize;
+  return (width + size - 1) / size * ((height + size - 1) / size);
 }
 
 const char* solverName(SolverMethod method) {

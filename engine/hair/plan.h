@@ -66,6 +66,9 @@ struct FramePlan {
 FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& headMesh, uint32_t samples,
                    bool diagnostics = false);
 
+// The compute rasterizer's tiles (shared.h kResolveLocalSize pixels square) over an image.
+uint64_t tileCount(uint32_t width, uint32_t height);
+
 const char* solverName(SolverMethod method);
 nlohmann::json planToJson(const FramePlan& plan);
 

@@ -390,9 +390,8 @@ void rasterizeStrands(VkCommandBuffer cmd, const vk::Context& context, const Str
   vk::memoryBarrier(cmd, compute | VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT, VK_ACCESS_2_NONE,
                     VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT);
   vkCmdFillBuffer(cmd, renderer.visibility.buffer, 0, VK_WHOLE_SIZE, 0xFFFFFFFFu);
-  uint64_t tileCount = uint64_t(vk::groupCount(draw.width, gpu::kResolveLocalSize)) *
-                       vk::groupCount(draw.height, gpu::kResolveLocalSize);
-  vkCmdFillBuffer(cmd, renderer.tiles.buffer, 0, (gpu::kTilesHeaderUints + tileCount) * sizeof(uint32_t), 0u);
+  uint64_t marks = gpu::kTilesHeaderUints + tileCount(draw.width, draw.height); // the header and a mark per tile
+  vkCmdFillBuffer(cmd, renderer.tiles.buffer, 0, marks * sizeof(uint32_t), 0u);
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, compute, readWrite);
   VkDescriptorBufferInfo keys = {renderer.visibility.buffer, 0, VK_WHOLE_SIZE};
   VkDescriptorBufferInfo tiles = {renderer.tiles.buffer, 0, VK_WHOLE_SIZE};
