@@ -1,9 +1,10 @@
-// The compute rasterizer, first half: one invocation per segment rasterizes the very quad the
+// The compute rasterizer, first pass: one invocation per segment rasterizes the very quad the
 // geometry shader emits (strand_quad.glsl, the same two triangles) at the MSAA sample positions,
 // and keeps, per sample, the nearest (depth, segment) key with a 64-bit atomicMin. Depth is the
 // clip-space z / w interpolated across each triangle, as fixed-function rasterization does, and
-// ties go to the lower segment, as the draw's order gives them to the first drawn.
-// strands_resolve.comp.glsl shades what is kept. Lavapipe spends most of a geometry-shader frame
+// ties go to the lower segment, as the draw's order gives them to the first drawn. It also marks
+// the tiles its walk covers; strands_list.comp.glsl lists them and strands_resolve.comp.glsl
+// shades what is kept there. Lavapipe spends most of a geometry-shader frame
 // setting up and binning 300k sub-pixel triangles; here a segment costs a walk over the few
 // pixels it touches.
 //

@@ -1,11 +1,12 @@
-// The compute rasterizer, second half: per pixel, each MSAA sample shows the nearest strand that
-// strands_raster.comp.glsl kept for it when that strand is nearer than the head there, else the
-// head pass's own sample. Each strand is shaded once per pixel at the pixel centre, as a
-// multisampled fragment shader is, with the attributes interpolated along its segment
-// (perspective-correct), and every sample is clamped and quantized to 8 bits before the average,
-// as a multisample resolve of an RGBA8 attachment does. Pixels no strand covers keep the head
-// pass's resolve. Built twice: multisampled, and with -DSINGLE_SAMPLE, where the head pass drew
-// into the resolved image itself.
+// The compute rasterizer, last pass, on the tiles the raster pass marked: per pixel, each MSAA
+// sample shows the nearest strand that strands_raster.comp.glsl kept for it when that strand is
+// nearer than the head there, else the head pass's own sample. Each strand is shaded once per
+// pixel at the pixel centre, as a multisampled fragment shader is, with the attributes
+// interpolated along its segment (perspective-correct), and every sample is clamped and
+// quantized to 8 bits before the average, as a multisample resolve of an RGBA8 attachment does.
+// Pixels no strand covers, and tiles no segment marked, keep the head pass's resolve. Built
+// twice: multisampled, and with -DSINGLE_SAMPLE, where the head pass drew into the resolved
+// image itself.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_samplerless_texture_functions : require
