@@ -88,6 +88,9 @@ SHARED_CONST kSpecBending = 5;         // simulate.comp: 1 = bending constraints
 SHARED_CONST kSpecStats = 6;           // simulate.comp: 1 = write StrandStats
 SHARED_CONST kSpecMaxParticles = 7;    // simulate.comp: the longest strand's particles (array sizes)
 SHARED_CONST kSpecSamples = 8;         // strands_raster.comp, strands_resolve.comp: MSAA samples
+SHARED_CONST kSpecStages = 9;          // simulate.comp, DFTL: substeps pipelined through one sweep (1 to kMaxStages)
+SHARED_CONST kSpecChunked = 10;        // simulate.comp, DFTL: 1 = a frame has more substeps than stages
+SHARED_CONST kMaxStages = 4;           // more stages would cost lavapipe compile time for little gain
 SHARED_CONST kMaxColliders = 64;       // a scene lists at most this many spheres
 
 struct Strand {

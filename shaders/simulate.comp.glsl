@@ -29,6 +29,8 @@ layout(constant_id = 4) const uint kIterations = 1;
 layout(constant_id = 5) const bool kBending = false;
 layout(constant_id = 6) const bool kStats = false;
 layout(constant_id = 7) const uint kMaxParticles = 16; // kSpecMaxParticles: the longest strand's count
+layout(constant_id = 9) const uint kStages = 4;       // kSpecStages, DFTL: substeps pipelined in one sweep, 1 to kMaxStages
+layout(constant_id = 10) const bool kChunked = false; // kSpecChunked, DFTL: a frame may have more substeps than kStages
 
 layout(std430, binding = kBindingPositions) writeonly buffer Positions { vec4 positions[]; };    // read via positionsIn
 layout(std430, binding = kBindingVelocities) writeonly buffer Velocities { vec4 velocities[]; }; // read via velocitiesIn
@@ -118,36 +120,27 @@ vec3 pushOutOfSpheres(vec3 p) {
 }
 
 #include "simulate_dftl.glsl"
+#include "simulate_dftl_pipelined.glsl"
 #include "simulate_pbd.glsl"
 #include "simulate_guards.glsl"
 
-void main() {
-  uint strandIndex = gl_GlobalInvocationID.x;
-  if (strandIndex >= frame.strandCount) return;
-  Strand strand = strands[strandIndex];
-  uint first = strand.firstParticle;
-  uint count = min(strand.particleCount, kMaxParticles); // the plan sizes kMaxParticles to the longest
-  if (count == 0 || !(frame.gravityDt.w > 0.0)) return; // dt is validated on input; never divide by a bad one
-
-  for (uint i = 0; i < count; ++i) {
-    x[i] = texelFetch(positionsIn, int(first + i));
-    v[i] = texelFetch(velocitiesIn, int(first + i)).xyz;
-    restLength[i] = texelFetch(restLengths, int(first + i)).x;
-  }
-  if (kPbd && kBending)
-    for (uint i = 2; i < count; ++i) bendRest[i] = distance(restPose[first + i].xyz, restPose[first + i - 2].xyz);
-
-  vec2 motion = vec2(0.0); // realized kinetic energy and max speed of the last substep
-  bool teleported = false, nonFinite = false;
-  vec3 rootDirection = vec3(0.0, -1.0, 0.0);
-  for (uint s = 0; s < frame.substeps; ++s) {
-    mat4 head = headTransforms[s]; // head space to simulation space at the end of substep s
 #ifdef COLLIDERS
-    for (uint c = 0; c < kColliderCount; ++c)
-      spheres[c] = vec4((head * vec4(colliders[c].xyz, 1.0)).xyz, colliders[c].w);
+void placeSpheres(mat4 head) {
+  for (uint c = 0; c < kColliderCount; ++c) spheres[c] = vec4((head * vec4(colliders[c].xyz, 1.0)).xyz, colliders[c].w);
+}
+#else
+void placeSpheres(mat4 head) {}
 #endif
+
+// Substeps `from` to the last, one at a time, on the strand in x[] and v[], each ending with the
+// guards. Leaves the last one's motion and guard flags.
+void substepsInTurn(Strand strand, uint first, uint count, uint from, inout vec2 motion, inout bool teleported,
+                    inout bool nonFinite) {
+  for (uint s = from; s < frame.substeps; ++s) {
+    mat4 head = headTransforms[s]; // head space to simulation space at the end of substep s
+    placeSpheres(head);
     vec3 root = (head * vec4(strand.rootLocal.xyz, 1.0)).xyz;
-    rootDirection = safeNormalize(mat3(head) * strand.directionLocal.xyz, vec3(0.0, -1.0, 0.0));
+    vec3 rootDirection = safeNormalize(mat3(head) * strand.directionLocal.xyz, vec3(0.0, -1.0, 0.0));
     teleported = distance(root, x[0].xyz) > frame.guards.x;
     motion = vec2(0.0);
     bool finite = true;
@@ -160,11 +153,56 @@ void main() {
       motion = vec2(0.0);
     }
   }
+}
 
-  for (uint i = 0; i < count; ++i) {
-    positions[first + i].xyz = x[i].xyz;
-    velocities[first + i].xyz = v[i];
+void main() {
+  uint strandIndex = gl_GlobalInvocationID.x;
+  if (strandIndex >= frame.strandCount) return;
+  Strand strand = strands[strandIndex];
+  uint first = strand.firstParticle;
+  uint count = min(strand.particleCount, kMaxParticles); // the plan sizes kMaxParticles to the longest
+  if (count == 0 || !(frame.gravityDt.w > 0.0)) return; // dt is validated on input; never divide by a bad one
+
+  mat4 lastHead = headTransforms[frame.substeps - 1];
+  vec3 rootDirection = safeNormalize(mat3(lastHead) * strand.directionLocal.xyz, vec3(0.0, -1.0, 0.0));
+  vec2 motion = vec2(0.0); // realized kinetic energy and max speed of the last substep
+  bool teleported = false, nonFinite = false;
+  bool inTurn = kPbd;   // substeps one at a time: PBD always, DFTL after a reset
+  uint inTurnFrom = 0;  // the first of them
+  if (!kPbd) {
+    bool byTeleport;
+    uint reset = dftlFrame(strand, first, count, rootDirection, byTeleport, motion);
+    if (reset < frame.substeps) { // rare: reset the strand after that substep, then the rest in turn
+      for (uint i = 0; i < count; ++i) {
+        x[i].w = texelFetch(positionsIn, int(first + i)).w; // the sweep wrote xyz only
+        restLength[i] = texelFetch(restLengths, int(first + i)).x;
+      }
+      resetToRestPose(first, count, headTransforms[reset]);
+      teleported = byTeleport;
+      nonFinite = !byTeleport;
+      motion = vec2(0.0);
+      inTurn = true;
+      inTurnFrom = reset + 1;
+    }
+  } else {
+    for (uint i = 0; i < count; ++i) {
+      x[i] = texelFetch(positionsIn, int(first + i));
+      v[i] = texelFetch(velocitiesIn, int(first + i)).xyz;
+      restLength[i] = texelFetch(restLengths, int(first + i)).x;
+    }
+    if (kBending)
+      for (uint i = 2; i < count; ++i) bendRest[i] = distance(restPose[first + i].xyz, restPose[first + i - 2].xyz);
   }
-  writeTangents(first, count, rootDirection);
-  if (kStats) writeStats(strandIndex, first, count, motion, nonFinite, teleported);
+  if (inTurn) {
+    substepsInTurn(strand, first, count, inTurnFrom, motion, teleported, nonFinite);
+    for (uint i = 0; i < count; ++i) {
+      positions[first + i].xyz = x[i].xyz;
+      velocities[first + i].xyz = v[i];
+    }
+    writeTangents(first, count, rootDirection);
+  }
+  if (kStats) {
+    placeSpheres(lastHead);
+    writeStats(strandIndex, first, count, motion, nonFinite, teleported);
+  }
 }

@@ -3,6 +3,9 @@
 #include "support.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
 
 namespace {
 
@@ -58,6 +61,48 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
     std::printf("%s: worst per-frame error %.3g m, tangent %.3g\n", solver.name, worstPosition, worstTangent);
     hair::destroySimulation(context, simulation);
   }
+}
+
+// DFTL runs a frame's substeps pipelined through one sweep of each strand (up to 4 at a time, in
+// chunks beyond). Each stage does the arithmetic of a lone substep, so a frame must equal its
+// substeps dispatched one by one, bit for bit: with 4 substeps (one chunk), 8 (two), 6 (the last
+// chunk part-full), and when a NaN put into one strand makes the first substep reset it, after
+// which the frame runs the remaining substeps one at a time. The diagnostics (the last substep's)
+// too.
+TEST_F(GpuTest, PipelinedSubstepsEqualTheSubstepsOneByOne) {
+  for (uint32_t substeps : {4u, 8u, 6u})
+    for (bool poison : {false, true}) {
+      hair::Scene scene = hair::defaultScene();
+      scene.solver.substeps = substeps;
+      hair::StrandSet set = capSet(scene, 64);
+      hair::Simulation whole = simulationFor(context, scene, set, true), inTurn = simulationFor(context, scene, set, true);
+      uint32_t differing = 0, nonFinite = 0;
+      for (uint64_t frame = 0; frame < 12; ++frame) {
+        if (poison && frame == 6)
+          for (hair::Simulation* simulation : {&whole, &inTurn}) {
+            std::vector<glm::vec4> positions = downloadVec4(context, simulation->positions);
+            positions[set.strands[5].firstParticle + 7].x = std::numeric_limits<float>::quiet_NaN();
+            vk::uploadBuffer(context, simulation->positions, positions.data(), positions.size() * sizeof(glm::vec4));
+          }
+        std::vector<hair::StepInput> steps = hair::frameSteps(scene, frame);
+        ASSERT_EQ(steps.size(), substeps);
+        stepOnGpu(context, whole, steps);
+        for (const hair::StepInput& step : steps) stepOnGpu(context, inTurn, {step});
+        for (auto buffer : {&hair::Simulation::positions, &hair::Simulation::velocities}) {
+          std::vector<glm::vec4> a = downloadVec4(context, whole.*buffer), b = downloadVec4(context, inTurn.*buffer);
+          for (size_t i = 0; i < a.size(); ++i) {
+            differing += std::memcmp(&a[i], &b[i], sizeof(glm::vec3)) != 0;
+            nonFinite += !std::isfinite(a[i].x) || !std::isfinite(a[i].y) || !std::isfinite(a[i].z);
+          }
+        }
+        for (auto buffer : {&hair::Simulation::tangents, &hair::Simulation::stats})
+          differing += vk::downloadBuffer(context, whole.*buffer) != vk::downloadBuffer(context, inTurn.*buffer);
+      }
+      hair::destroySimulation(context, whole);
+      hair::destroySimulation(context, inTurn);
+      EXPECT_EQ(differing, 0u) << substeps << " substeps, NaN " << poison;
+      EXPECT_EQ(nonFinite, 0u) << substeps << " substeps, NaN " << poison;
+    }
 }
 
 // Whole trajectories: one second of the default scene run independently in float (GPU) and double

@@ -43,6 +43,11 @@ void planSimulation(FramePlan& plan) {
                                                              {"solver", uint32_t(gpuSolver(plan.solver))}};
   if (pbd) constants.push_back({"iterations", plan.iterations});
   if (pbd) constants.push_back({"bending", plan.bending ? 1u : 0u});
+  if (!pbd) { // DFTL pipelines up to kMaxStages substeps through one sweep of the strand
+    uint32_t stages = std::min(std::max(plan.substeps, 1u), gpu::kMaxStages);
+    constants.push_back({"stages", stages});
+    constants.push_back({"chunked", plan.substeps > stages ? 1u : 0u});
+  }
   constants.push_back({"stats", plan.diagnostics ? 1u : 0u});
   if (plan.colliderCount > 0) constants.push_back({"collider_count", plan.colliderCount});
   constants.push_back({"max_particles", plan.maxParticlesPerStrand});

@@ -52,6 +52,8 @@ void createPipeline(const vk::Context& context, const FramePlan& plan, Simulatio
     if (name == "stats") constants.set(gpu::kSpecStats, value);
     if (name == "collider_count") constants.set(gpu::kSpecColliderCount, value);
     if (name == "max_particles") constants.set(gpu::kSpecMaxParticles, value);
+    if (name == "stages") constants.set(gpu::kSpecStages, value);
+    if (name == "chunked") constants.set(gpu::kSpecChunked, value);
   }
   VkShaderModule shader = vk::loadShader(context, planned.shaders.front());
   simulation.pipeline = vk::createComputePipeline(context, simulation.layout, shader, constants);

@@ -1,0 +1,176 @@
+// DFTL with up to kMaxStages substeps pipelined through one sweep of the strand.
+//
+// A DFTL substep settles particle i from the settled particle i - 1 (its leader) and particle i's
+// state after the previous substep; the velocity of particle i - 1 needs particle i's correction.
+// So substep g can settle particle i as soon as substep g - 1 has settled particles i and i + 1.
+// Stage s (substep base + s) therefore works two particles behind stage s - 1: at step t it settles
+// particle t - 2s, from stage s - 1's position of that particle (two steps old) and velocity (one
+// step old). Every stage is its own set of variables, so the strand's state between substeps never
+// goes to memory: on lavapipe each indexed access of the invocation's arrays is a loop over the SIMD
+// lanes (about 30% of the frame at 50k x 32), and on a GPU those arrays are local memory. Each
+// stage does exactly the arithmetic of dftlStep, in the same order, so the result is the same.
+//
+// A guard (a root teleport, or a non-finite value with the guards on) needs the strand reset at the
+// end of that substep and the later substeps run from the rest pose, which a pipeline that has
+// already started them cannot do. The sweep notes the first substep that needed a reset; the caller
+// then resets the strand there and runs the substeps after it one at a time (dftlStep).
+
+struct Stage {
+  vec3 root;          // this substep's root in simulation space
+  vec3 direction;     // the sweep's fallback direction: the root's growth direction, then the last segment's
+  vec3 leader;        // settled position of the particle before the one in hand
+  vec3 leaderOld;     // the leader's position before this substep
+  vec4 settled;       // the particle settled this step: xyz position, w rest length
+  vec4 settledBefore; // the one settled a step earlier (what the next stage takes)
+  vec3 velocity;      // the velocity settled this step: particle i - 1's (i >= 2), the root's (i = 0)
+  bool finite;        // every position and velocity it settled is finite
+  bool teleported;    // the root jumped more than the teleport distance
+  vec2 motion;        // kStats: realized kinetic energy and largest realized speed
+};
+
+#ifdef COLLIDERS
+vec4 stageSpheres[kMaxStages][kColliderCount]; // each stage's spheres in simulation space
+#endif
+
+Stage beginStage(uint stage, mat4 head, Strand strand) {
+  Stage st;
+  st.root = (head * vec4(strand.rootLocal.xyz, 1.0)).xyz;
+  st.direction = safeNormalize(mat3(head) * strand.directionLocal.xyz, vec3(0.0, -1.0, 0.0));
+  st.leader = st.root;
+  st.leaderOld = st.root;
+  st.settled = vec4(0.0);
+  st.settledBefore = vec4(0.0);
+  st.velocity = vec3(0.0);
+  st.finite = true;
+  st.teleported = false;
+  st.motion = vec2(0.0);
+#ifdef COLLIDERS
+  for (uint c = 0; c < kColliderCount; ++c)
+    stageSpheres[stage][c] = vec4((head * vec4(colliders[c].xyz, 1.0)).xyz, colliders[c].w);
+#endif
+  return st;
+}
+
+// One step of a stage: particle i (which may lie outside the strand while the pipeline fills and
+// drains; nothing it computes then is used) from its previous-substep position and rest length
+// (`before`) and velocity `v`. Mirrors dftlStep's loop body.
+void advanceStage(inout Stage st, uint stage, int i, int count, vec4 before, vec3 v) {
+  float dt = frame.gravityDt.w;
+  vec3 gravity = frame.gravityDt.xyz;
+  vec3 old = before.xyz;
+  float len = before.w;
+  vec3 predicted = old + dt * v + dt * dt * gravity;
+  vec3 q = st.leader + len * safeNormalize(predicted - st.leader, st.direction);
+#ifdef COLLIDERS
+  for (uint c = 0; c < kColliderCount; ++c) {
+    vec4 sphere = stageSpheres[stage][c];
+    vec3 swept = sweptSphere(old, q, sphere.xyz, sphere.w);
+    if (swept != q) q = st.leader + len * safeNormalize(swept - st.leader, st.direction);
+    q = collideSphere(st.leader, q, len, sphere.xyz, sphere.w);
+  }
+#endif
+  vec3 correction = q - predicted;
+  vec3 velocity = frame.velocityDecay * (st.leader - st.leaderOld) / dt - frame.damping * correction / dt;
+  if (i == count) velocity = frame.velocityDecay * (st.leader - st.leaderOld) / dt; // d_{n+1} = 0
+  if (i == 0) {
+    st.teleported = distance(st.root, old) > frame.guards.x;
+    velocity = (st.root - old) / dt;
+    q = st.root;
+  }
+  if (i == 0 || (i >= 2 && i <= count)) st.finite = st.finite && isFinite(velocity);
+  if (i >= 1 && i < count) {
+    st.finite = st.finite && isFinite(q);
+    if (kStats) {
+      vec3 realized = (q - old) / dt;
+      st.motion = vec2(st.motion.x + 0.5 * dot(realized, realized), max(st.motion.y, length(realized)));
+    }
+    st.direction = safeNormalize(q - st.leader, st.direction);
+    st.leaderOld = old;
+    st.leader = q;
+  }
+  st.settledBefore = st.settled;
+  st.settled = vec4(q, len);
+  st.velocity = velocity;
+}
+
+// The whole frame. Writes positions, velocities and tangents (and, with kStats, the final positions
+// into x[] for writeStats), and returns the first substep that needed a reset (frame.substeps if
+// none), with whether it was a teleport; `motion` is the last substep's.
+uint dftlFrame(Strand strand, uint first, uint count, vec3 tangentFallback, out bool resetByTeleport,
+               out vec2 motion) {
+  uint firstReset = frame.substeps;
+  resetByTeleport = false;
+  motion = vec2(0.0);
+  int n = int(count);
+  for (uint base = 0; base < frame.substeps; base += kStages) {
+    uint running = min(kStages, frame.substeps - base);
+    bool firstChunk = base == 0, lastChunk = base + kStages >= frame.substeps;
+    Stage s0 = beginStage(0, headTransforms[base], strand), s1 = s0, s2 = s0, s3 = s0;
+    if (kStages > 1) s1 = beginStage(1, headTransforms[min(base + 1, frame.substeps - 1)], strand);
+    if (kStages > 2) s2 = beginStage(2, headTransforms[min(base + 2, frame.substeps - 1)], strand);
+    if (kStages > 3) s3 = beginStage(3, headTransforms[min(base + 3, frame.substeps - 1)], strand);
+    int lag = 2 * int(running - 1); // the last running stage settles particle t - lag at step t
+    vec3 previous = vec3(0.0), beforePrevious = vec3(0.0); // the last two final positions
+    vec3 fallback = tangentFallback;
+    for (int t = 0; t <= n + lag; ++t) {
+      int k = min(t, n - 1); // past the tip (the pipeline draining) stage 0's input is unused
+      vec4 before = vec4(0.0, 0.0, 0.0, texelFetch(restLengths, int(first) + k).x);
+      vec3 velocity;
+      if (!kChunked || firstChunk) {
+        before.xyz = texelFetch(positionsIn, int(first) + k).xyz;
+        velocity = texelFetch(velocitiesIn, int(first) + k).xyz;
+      } else {
+        before.xyz = x[k].xyz;
+        velocity = v[k];
+      }
+      // Later stages first: each takes what the stage before it settled in earlier steps.
+      if (kStages > 3) advanceStage(s3, 3, t - 6, n, s2.settledBefore, s2.velocity);
+      if (kStages > 2) advanceStage(s2, 2, t - 4, n, s1.settledBefore, s1.velocity);
+      if (kStages > 1) advanceStage(s1, 1, t - 2, n, s0.settledBefore, s0.velocity);
+      advanceStage(s0, 0, t, n, before, velocity);
+
+      // The result: what the last running stage settled (a select only in a frame with fewer substeps).
+      vec4 settled = running >= 4 ? s3.settled : running == 3 ? s2.settled : running == 2 ? s1.settled : s0.settled;
+      vec3 settledV = running >= 4 ? s3.velocity : running == 3 ? s2.velocity : running == 2 ? s1.velocity : s0.velocity;
+      int i = t - lag;
+      int settledVelocity = i == 0 ? 0 : i - 1; // whose velocity `settledV` is, when it is one
+      bool hasVelocity = i == 0 || (i >= 2 && i <= n);
+      if (kChunked && !lastChunk) {
+        if (i >= 0 && i < n) x[i].xyz = settled.xyz;
+        if (hasVelocity) v[settledVelocity] = settledV;
+        continue;
+      }
+      if (hasVelocity) velocities[first + settledVelocity].xyz = settledV;
+      if (i >= 0 && i < n) {
+        vec3 p = settled.xyz;
+        positions[first + i].xyz = p;
+        if (kStats) { // for writeStats: the position with its inverse mass, and the rest length
+          x[i] = vec4(p, texelFetch(positionsIn, int(first) + i).w);
+          restLength[i] = settled.w;
+        }
+        if (i == 0) beforePrevious = p;
+        if (i >= 1) { // tangent i - 1, as writeTangents: from particle i - 2 (0 at the root) to i
+          vec3 tangent = safeNormalize(p - (i >= 2 ? beforePrevious : previous), fallback);
+          tangents[first + i - 1] = packUnitVector(tangent);
+          fallback = tangent;
+          beforePrevious = previous;
+        }
+        previous = p;
+      }
+    }
+    if (lastChunk) tangents[first + count - 1] = packUnitVector(safeNormalize(previous - beforePrevious, fallback));
+
+    // The first stage whose substep needed a reset. A stage after it worked from a substep that
+    // is discarded, so only the first counts.
+    for (uint s = 0; s < running; ++s) {
+      Stage st = s == 0 ? s0 : s == 1 ? s1 : s == 2 ? s2 : s3;
+      bool reset = st.teleported || (frame.guards.y != 0.0 && !st.finite);
+      if (reset && base + s < firstReset) {
+        firstReset = base + s;
+        resetByTeleport = st.teleported;
+      }
+    }
+    motion = running >= 4 ? s3.motion : running == 3 ? s2.motion : running == 2 ? s1.motion : s0.motion;
+  }
+  return firstReset;
+}
