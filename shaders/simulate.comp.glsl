@@ -1,8 +1,11 @@
-// One frame of the simulation for one strand per invocation: the strand is read once (through
-// texel views of the storage buffers), held in this invocation's arrays through every substep, and
-// written back once.
-// On lavapipe each storage-buffer access is a loop over the SIMD lanes, and on a GPU it is memory
-// traffic, so reading and writing once per frame instead of once per substep is most of the speed.
+// One frame of the simulation for one strand per invocation, every substep in one dispatch. DFTL
+// pipelines the substeps through a single sweep of the strand (simulate_dftl_pipelined.glsl): the
+// strand is read once through texel views of the storage buffers and written once, and its state
+// between substeps stays in variables. PBD and XPBD iterate over the whole strand, so they read it
+// into this invocation's arrays, run the substeps one at a time on them, and write it back.
+// On lavapipe each storage-buffer or indexed-array access is a loop over the SIMD lanes, and on a
+// GPU it is memory traffic, so touching the strand once per frame instead of once per substep is
+// most of the speed.
 //
 // DFTL (Mueller et al. 2012): predict under gravity, follow the leader from root to tip with the
 // collider spheres resolved inside the sweep (so lengths stay exact), then the velocity with the

@@ -6,9 +6,10 @@
 // Stage s (substep base + s) therefore works two particles behind stage s - 1: at step t it settles
 // particle t - 2s, from stage s - 1's position of that particle (two steps old) and velocity (one
 // step old). Every stage is its own set of variables, so the strand's state between substeps never
-// goes to memory: on lavapipe each indexed access of the invocation's arrays is a loop over the SIMD
-// lanes (about 30% of the frame at 50k x 32), and on a GPU those arrays are local memory. Each
-// stage does exactly the arithmetic of dftlStep, in the same order, so the result is the same.
+// goes to memory: on lavapipe each indexed access of the invocation's arrays is code for one SIMD
+// lane at a time (about 40% of a profile of the kernel that stepped the arrays once per substep),
+// and on a GPU those arrays are local memory. Each stage does exactly the arithmetic of dftlStep,
+// in the same order, so the result is the same bit for bit.
 //
 // A guard (a root teleport, or a non-finite value with the guards on) needs the strand reset at the
 // end of that substep and the later substeps run from the rest pose, which a pipeline that has
