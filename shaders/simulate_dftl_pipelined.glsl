@@ -3,9 +3,9 @@
 // A DFTL substep settles particle i from the settled particle i - 1 (its leader) and particle i's
 // state after the previous substep; the velocity of particle i - 1 needs particle i's correction.
 // So substep g can settle particle i as soon as substep g - 1 has settled particles i and i + 1.
-// Stage s (substep base + s) therefore works two particles behind stage s - 1: at step t it settles
-// particle t - 2s, from stage s - 1's position of that particle (two steps old) and velocity (one
-// step old). Every stage is its own set of variables, so the strand's state between substeps never
+// Stage s (substep base + s) therefore works one particle behind stage s - 1: at step t, after
+// stage s - 1 has settled particle t - s + 1 (and with it the velocity of t - s), stage s settles
+// particle t - s from that velocity and stage s - 1's previous position of it. Every stage is its own set of variables, so the strand's state between substeps never
 // goes to memory: on lavapipe each indexed access of the invocation's arrays is code for one SIMD
 // lane at a time (about 40% of a profile of the kernel that stepped the arrays once per substep),
 // and on a GPU those arrays are local memory. Each stage does exactly the arithmetic of dftlStep,
@@ -110,7 +110,7 @@ uint dftlFrame(Strand strand, uint first, uint count, vec3 tangentFallback, out 
     if (kStages > 1) s1 = beginStage(1, headTransforms[min(base + 1, frame.substeps - 1)], strand);
     if (kStages > 2) s2 = beginStage(2, headTransforms[min(base + 2, frame.substeps - 1)], strand);
     if (kStages > 3) s3 = beginStage(3, headTransforms[min(base + 3, frame.substeps - 1)], strand);
-    int lag = 2 * int(running - 1); // the last running stage settles particle t - lag at step t
+    int lag = int(running - 1); // the last running stage settles particle t - lag at step t
     vec3 previous = vec3(0.0), beforePrevious = vec3(0.0); // the last two final positions
     vec3 fallback = tangentFallback;
     for (int t = 0; t <= n + lag; ++t) {
@@ -124,11 +124,12 @@ uint dftlFrame(Strand strand, uint first, uint count, vec3 tangentFallback, out 
         before.xyz = x[k].xyz;
         velocity = v[k];
       }
-      // Later stages first: each takes what the stage before it settled in earlier steps.
-      if (kStages > 3) advanceStage(s3, 3, t - 6, n, s2.settledBefore, s2.velocity);
-      if (kStages > 2) advanceStage(s2, 2, t - 4, n, s1.settledBefore, s1.velocity);
-      if (kStages > 1) advanceStage(s1, 1, t - 2, n, s0.settledBefore, s0.velocity);
+      // Earlier stages first: each takes the velocity the stage before it settled in this step,
+      // and the position it settled in the step before.
       advanceStage(s0, 0, t, n, before, velocity);
+      if (kStages > 1) advanceStage(s1, 1, t - 1, n, s0.settledBefore, s0.velocity);
+      if (kStages > 2) advanceStage(s2, 2, t - 2, n, s1.settledBefore, s1.velocity);
+      if (kStages > 3) advanceStage(s3, 3, t - 3, n, s2.settledBefore, s2.velocity);
 
       // The result: what the last running stage settled (a select only in a frame with fewer substeps).
       vec4 settled = running >= 4 ? s3.settled : running == 3 ? s2.settled : running == 2 ? s1.settled : s0.settled;
