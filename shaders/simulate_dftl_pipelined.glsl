@@ -146,7 +146,8 @@ uint dftlFrame(Strand strand, uint first, uint count, vec3 tangentFallback, out 
       if (i >= 0 && i < n) {
         vec3 p = settled.xyz;
         positions[first + i].xyz = p;
-        if (kStats) { // for writeStats: the position with its inverse mass, and the rest length
+        if (kStats) { // for writeStats: the position with its inverse mass (w, which nothing writes,
+          // so the texel view's value is current), and the rest length
           x[i] = vec4(p, texelFetch(positionsIn, int(first) + i).w);
           restLength[i] = settled.w;
         }
