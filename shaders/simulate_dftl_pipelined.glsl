@@ -94,86 +94,103 @@ void advanceStage(inout Stage st, uint stage, int i, int count, vec4 before, vec
   st.velocity = velocity;
 }
 
-// The whole frame. Writes positions, velocities and tangents (and, with kStats, the final positions
-// into x[] for writeStats), and returns the first substep that needed a reset (frame.substeps if
-// none), with whether it was a teleport; `motion` is the last substep's.
+// One sweep through a chunk of substeps, base to base + running - 1 (running <= kStages). The first
+// chunk takes the strand from the buffers, later ones from x[] and v[]; the last writes the result
+// to the buffers, with the tangents, earlier ones to x[] and v[]. Notes the first substep that
+// needed a reset, and leaves the chunk's last substep's motion.
+void sweepChunk(Strand strand, uint first, int n, uint base, bool firstChunk, bool lastChunk, vec3 tangentFallback,
+                inout uint firstReset, inout bool resetByTeleport, inout vec2 motion) {
+  uint running = min(kStages, frame.substeps - base);
+  Stage s0 = beginStage(0, headTransforms[base], strand), s1 = s0, s2 = s0, s3 = s0;
+  if (kStages > 1) s1 = beginStage(1, headTransforms[min(base + 1, frame.substeps - 1)], strand);
+  if (kStages > 2) s2 = beginStage(2, headTransforms[min(base + 2, frame.substeps - 1)], strand);
+  if (kStages > 3) s3 = beginStage(3, headTransforms[min(base + 3, frame.substeps - 1)], strand);
+  int lag = int(running - 1); // the last running stage settles particle t - lag at step t
+  vec3 previous = vec3(0.0), beforePrevious = vec3(0.0); // the last two final positions
+  vec3 fallback = tangentFallback;
+  for (int t = 0; t <= n + lag; ++t) {
+    int k = min(t, n - 1); // past the tip (the pipeline draining) stage 0's input is unused
+    vec4 before = vec4(0.0, 0.0, 0.0, texelFetch(restLengths, int(first) + k).x);
+    vec3 velocity;
+    if (firstChunk) {
+      before.xyz = texelFetch(positionsIn, int(first) + k).xyz;
+      velocity = texelFetch(velocitiesIn, int(first) + k).xyz;
+    } else {
+      before.xyz = x[k].xyz;
+      velocity = v[k];
+    }
+    // Earlier stages first: each takes the velocity the stage before it settled in this step,
+    // and the position it settled in the step before.
+    advanceStage(s0, 0, t, n, before, velocity);
+    if (kStages > 1) advanceStage(s1, 1, t - 1, n, s0.settledBefore, s0.velocity);
+    if (kStages > 2) advanceStage(s2, 2, t - 2, n, s1.settledBefore, s1.velocity);
+    if (kStages > 3) advanceStage(s3, 3, t - 3, n, s2.settledBefore, s2.velocity);
+
+    // The result: what the last running stage settled (a select only in a chunk of fewer substeps).
+    vec4 settled = running >= 4 ? s3.settled : running == 3 ? s2.settled : running == 2 ? s1.settled : s0.settled;
+    vec3 settledV = running >= 4 ? s3.velocity : running == 3 ? s2.velocity : running == 2 ? s1.velocity : s0.velocity;
+    int i = t - lag;
+    int settledVelocity = i == 0 ? 0 : i - 1; // whose velocity `settledV` is, when it is one
+    bool hasVelocity = i == 0 || (i >= 2 && i <= n);
+    if (!lastChunk) { // stage 0 of the next chunk reads these; stage 0 here is past them
+      if (i >= 0 && i < n) x[i].xyz = settled.xyz;
+      if (hasVelocity) v[settledVelocity] = settledV;
+      continue;
+    }
+    if (hasVelocity) velocities[first + settledVelocity].xyz = settledV;
+    if (i >= 0 && i < n) {
+      vec3 p = settled.xyz;
+      positions[first + i].xyz = p;
+      if (kStats) { // for writeStats: the position with its inverse mass (w, which nothing writes,
+        // so the texel view's value is current), and the rest length
+        x[i] = vec4(p, texelFetch(positionsIn, int(first) + i).w);
+        restLength[i] = settled.w;
+      }
+      if (i == 0) beforePrevious = p;
+      if (i >= 1) { // tangent i - 1, as writeTangents: from particle i - 2 (0 at the root) to i
+        vec3 tangent = safeNormalize(p - (i >= 2 ? beforePrevious : previous), fallback);
+        tangents[first + i - 1] = packUnitVector(tangent);
+        fallback = tangent;
+        beforePrevious = previous;
+      }
+      previous = p;
+    }
+  }
+  if (lastChunk) tangents[first + n - 1] = packUnitVector(safeNormalize(previous - beforePrevious, fallback));
+
+  // The first stage whose substep needed a reset. A stage after it worked from a substep that
+  // is discarded, so only the first counts.
+  for (uint s = 0; s < running; ++s) {
+    Stage st = s == 0 ? s0 : s == 1 ? s1 : s == 2 ? s2 : s3;
+    bool reset = st.teleported || (frame.guards.y != 0.0 && !st.finite);
+    if (reset && base + s < firstReset) {
+      firstReset = base + s;
+      resetByTeleport = st.teleported;
+    }
+  }
+  motion = running >= 4 ? s3.motion : running == 3 ? s2.motion : running == 2 ? s1.motion : s0.motion;
+}
+
+// The whole frame, in chunks of kStages substeps (the plan balances them: 5 substeps are 3 + 2).
+// Writes positions, velocities and tangents (and, with kStats, the final positions into x[] for
+// writeStats), and returns the first substep that needed a reset (frame.substeps if none), with
+// whether it was a teleport; `motion` is the last substep's. Each kind of chunk is its own call with
+// constant flags, so no chunk carries the memory traffic of another kind.
 uint dftlFrame(Strand strand, uint first, uint count, vec3 tangentFallback, out bool resetByTeleport,
                out vec2 motion) {
   uint firstReset = frame.substeps;
   resetByTeleport = false;
   motion = vec2(0.0);
   int n = int(count);
-  for (uint base = 0; base < frame.substeps; base += kStages) {
-    uint running = min(kStages, frame.substeps - base);
-    bool firstChunk = base == 0, lastChunk = base + kStages >= frame.substeps;
-    Stage s0 = beginStage(0, headTransforms[base], strand), s1 = s0, s2 = s0, s3 = s0;
-    if (kStages > 1) s1 = beginStage(1, headTransforms[min(base + 1, frame.substeps - 1)], strand);
-    if (kStages > 2) s2 = beginStage(2, headTransforms[min(base + 2, frame.substeps - 1)], strand);
-    if (kStages > 3) s3 = beginStage(3, headTransforms[min(base + 3, frame.substeps - 1)], strand);
-    int lag = int(running - 1); // the last running stage settles particle t - lag at step t
-    vec3 previous = vec3(0.0), beforePrevious = vec3(0.0); // the last two final positions
-    vec3 fallback = tangentFallback;
-    for (int t = 0; t <= n + lag; ++t) {
-      int k = min(t, n - 1); // past the tip (the pipeline draining) stage 0's input is unused
-      vec4 before = vec4(0.0, 0.0, 0.0, texelFetch(restLengths, int(first) + k).x);
-      vec3 velocity;
-      if (!kChunked || firstChunk) {
-        before.xyz = texelFetch(positionsIn, int(first) + k).xyz;
-        velocity = texelFetch(velocitiesIn, int(first) + k).xyz;
-      } else {
-        before.xyz = x[k].xyz;
-        velocity = v[k];
-      }
-      // Earlier stages first: each takes the velocity the stage before it settled in this step,
-      // and the position it settled in the step before.
-      advanceStage(s0, 0, t, n, before, velocity);
-      if (kStages > 1) advanceStage(s1, 1, t - 1, n, s0.settledBefore, s0.velocity);
-      if (kStages > 2) advanceStage(s2, 2, t - 2, n, s1.settledBefore, s1.velocity);
-      if (kStages > 3) advanceStage(s3, 3, t - 3, n, s2.settledBefore, s2.velocity);
-
-      // The result: what the last running stage settled (a select only in a frame with fewer substeps).
-      vec4 settled = running >= 4 ? s3.settled : running == 3 ? s2.settled : running == 2 ? s1.settled : s0.settled;
-      vec3 settledV = running >= 4 ? s3.velocity : running == 3 ? s2.velocity : running == 2 ? s1.velocity : s0.velocity;
-      int i = t - lag;
-      int settledVelocity = i == 0 ? 0 : i - 1; // whose velocity `settledV` is, when it is one
-      bool hasVelocity = i == 0 || (i >= 2 && i <= n);
-      if (kChunked && !lastChunk) {
-        if (i >= 0 && i < n) x[i].xyz = settled.xyz;
-        if (hasVelocity) v[settledVelocity] = settledV;
-        continue;
-      }
-      if (hasVelocity) velocities[first + settledVelocity].xyz = settledV;
-      if (i >= 0 && i < n) {
-        vec3 p = settled.xyz;
-        positions[first + i].xyz = p;
-        if (kStats) { // for writeStats: the position with its inverse mass (w, which nothing writes,
-          // so the texel view's value is current), and the rest length
-          x[i] = vec4(p, texelFetch(positionsIn, int(first) + i).w);
-          restLength[i] = settled.w;
-        }
-        if (i == 0) beforePrevious = p;
-        if (i >= 1) { // tangent i - 1, as writeTangents: from particle i - 2 (0 at the root) to i
-          vec3 tangent = safeNormalize(p - (i >= 2 ? beforePrevious : previous), fallback);
-          tangents[first + i - 1] = packUnitVector(tangent);
-          fallback = tangent;
-          beforePrevious = previous;
-        }
-        previous = p;
-      }
-    }
-    if (lastChunk) tangents[first + count - 1] = packUnitVector(safeNormalize(previous - beforePrevious, fallback));
-
-    // The first stage whose substep needed a reset. A stage after it worked from a substep that
-    // is discarded, so only the first counts.
-    for (uint s = 0; s < running; ++s) {
-      Stage st = s == 0 ? s0 : s == 1 ? s1 : s == 2 ? s2 : s3;
-      bool reset = st.teleported || (frame.guards.y != 0.0 && !st.finite);
-      if (reset && base + s < firstReset) {
-        firstReset = base + s;
-        resetByTeleport = st.teleported;
-      }
-    }
-    motion = running >= 4 ? s3.motion : running == 3 ? s2.motion : running == 2 ? s1.motion : s0.motion;
+  uint chunks = (frame.substeps + kStages - 1) / kStages;
+  if (!kChunked || chunks == 1) {
+    sweepChunk(strand, first, n, 0, true, true, tangentFallback, firstReset, resetByTeleport, motion);
+  } else {
+    sweepChunk(strand, first, n, 0, true, false, tangentFallback, firstReset, resetByTeleport, motion);
+    for (uint c = 1; c + 1 < chunks; ++c)
+      sweepChunk(strand, first, n, c * kStages, false, false, tangentFallback, firstReset, resetByTeleport, motion);
+    sweepChunk(strand, first, n, (chunks - 1) * kStages, false, true, tangentFallback, firstReset, resetByTeleport,
+               motion);
   }
   return firstReset;
 }

@@ -133,15 +133,15 @@ TEST(FramePlan, DefaultSceneHasCollisionTheHeadSphereAndBothLobes) {
 }
 
 // DFTL pipelines up to 4 substeps through one sweep: the plan specializes the stage count to the
-// scene's substeps (at most 4) and says whether a frame needs more than one chunk of them; the
-// PBD family steps substeps one at a time and has neither constant.
+// scene's substeps, in chunks as even as they can be (at most 4 each), and says whether a frame
+// needs more than one chunk; the PBD family steps substeps one at a time and has neither constant.
 TEST(FramePlan, DftlStagesFollowTheSubsteps) {
   auto constant = [](const hair::FramePlan& plan, const std::string& name) -> int64_t {
     for (const auto& [key, value] : plan.pipeline("simulate")->constants)
       if (key == name) return value;
     return -1;
   };
-  for (auto [substeps, stages, chunked] : {std::tuple{2u, 2, 0}, {3u, 3, 0}, {4u, 4, 0}, {5u, 4, 1}, {8u, 4, 1}}) {
+  for (auto [substeps, stages, chunked] : {std::tuple{2u, 2, 0}, {3u, 3, 0}, {4u, 4, 0}, {5u, 3, 1}, {7u, 4, 1}, {8u, 4, 1}, {9u, 3, 1}, {13u, 4, 1}}) {
     hair::Scene scene = hair::defaultScene();
     scene.solver.substeps = substeps;
     hair::FramePlan plan = planFor(scene);
@@ -151,6 +151,7 @@ TEST(FramePlan, DftlStagesFollowTheSubsteps) {
   hair::Scene scene = hair::defaultScene();
   scene.solver.frameSeconds = 1.0 / 20.0; // 50 ms frames take 6 substeps of at most 1/120 s
   EXPECT_EQ(planFor(scene).substeps, 6u);
+  EXPECT_EQ(constant(planFor(scene), "stages"), 3);
   EXPECT_EQ(constant(planFor(scene), "chunked"), 1);
   scene.solver.method = hair::SolverMethod::Xpbd;
   EXPECT_EQ(constant(planFor(scene), "stages"), -1);

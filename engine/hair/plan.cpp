@@ -43,8 +43,12 @@ void planSimulation(FramePlan& plan) {
                                                              {"solver", uint32_t(gpuSolver(plan.solver))}};
   if (pbd) constants.push_back({"iterations", plan.iterations});
   if (pbd) constants.push_back({"bending", plan.bending ? 1u : 0u});
-  if (!pbd) { // DFTL pipelines up to kMaxStages substeps through one sweep of the strand
-    uint32_t stages = std::min(std::max(plan.substeps, 1u), gpu::kMaxStages);
+  if (!pbd) { // DFTL pipelines up to kMaxStages substeps through one sweep of the strand, in chunks
+    // as even as they can be (5 substeps: 3 + 2, not 4 + 1: a stage past the frame's last substep
+    // costs lavapipe as much as one in use)
+    uint32_t substeps = std::max(plan.substeps, 1u);
+    uint32_t chunks = (substeps + gpu::kMaxStages - 1) / gpu::kMaxStages;
+    uint32_t stages = (substeps + chunks - 1) / chunks;
     constants.push_back({"stages", stages});
     constants.push_back({"chunked", plan.substeps > stages ? 1u : 0u});
   }
