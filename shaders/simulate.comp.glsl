@@ -122,6 +122,16 @@ vec3 pushOutOfSpheres(vec3 p) {
   return p;
 }
 
+// Where substep's head transform `head` puts the strand's root, its growth direction there, and
+// collider c (xyz centre in simulation space, w radius). Every path takes them from here.
+vec3 rootPosition(mat4 head, Strand strand) { return (head * vec4(strand.rootLocal.xyz, 1.0)).xyz; }
+vec3 rootGrowthDirection(mat4 head, Strand strand) {
+  return safeNormalize(mat3(head) * strand.directionLocal.xyz, vec3(0.0, -1.0, 0.0));
+}
+#ifdef COLLIDERS
+vec4 placedSphere(mat4 head, uint c) { return vec4((head * vec4(colliders[c].xyz, 1.0)).xyz, colliders[c].w); }
+#endif
+
 #include "simulate_dftl.glsl"
 #include "simulate_dftl_pipelined.glsl"
 #include "simulate_pbd.glsl"
@@ -129,7 +139,7 @@ vec3 pushOutOfSpheres(vec3 p) {
 
 #ifdef COLLIDERS
 void placeSpheres(mat4 head) {
-  for (uint c = 0; c < kColliderCount; ++c) spheres[c] = vec4((head * vec4(colliders[c].xyz, 1.0)).xyz, colliders[c].w);
+  for (uint c = 0; c < kColliderCount; ++c) spheres[c] = placedSphere(head, c);
 }
 #else
 void placeSpheres(mat4 head) {}
@@ -142,8 +152,8 @@ void substepsInTurn(Strand strand, uint first, uint count, uint from, inout vec2
   for (uint s = from; s < frame.substeps; ++s) {
     mat4 head = headTransforms[s]; // head space to simulation space at the end of substep s
     placeSpheres(head);
-    vec3 root = (head * vec4(strand.rootLocal.xyz, 1.0)).xyz;
-    vec3 rootDirection = safeNormalize(mat3(head) * strand.directionLocal.xyz, vec3(0.0, -1.0, 0.0));
+    vec3 root = rootPosition(head, strand);
+    vec3 rootDirection = rootGrowthDirection(head, strand);
     teleported = distance(root, x[0].xyz) > frame.guards.x;
     motion = vec2(0.0);
     bool finite = true;
@@ -167,7 +177,7 @@ void main() {
   if (count == 0 || !(frame.gravityDt.w > 0.0)) return; // dt is validated on input; never divide by a bad one
 
   mat4 lastHead = headTransforms[frame.substeps - 1];
-  vec3 rootDirection = safeNormalize(mat3(lastHead) * strand.directionLocal.xyz, vec3(0.0, -1.0, 0.0));
+  vec3 rootDirection = rootGrowthDirection(lastHead, strand); // the tangents' fallback at the root
   vec2 motion = vec2(0.0); // realized kinetic energy and max speed of the last substep
   bool teleported = false, nonFinite = false;
   bool inTurn = kPbd;   // substeps one at a time: PBD always, DFTL after a reset

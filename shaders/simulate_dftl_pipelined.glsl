@@ -35,8 +35,8 @@ vec4 stageSpheres[kMaxStages][kColliderCount]; // each stage's spheres in simula
 
 Stage beginStage(uint stage, mat4 head, Strand strand) {
   Stage st;
-  st.root = (head * vec4(strand.rootLocal.xyz, 1.0)).xyz;
-  st.direction = safeNormalize(mat3(head) * strand.directionLocal.xyz, vec3(0.0, -1.0, 0.0));
+  st.root = rootPosition(head, strand);
+  st.direction = rootGrowthDirection(head, strand);
   st.leader = st.root;
   st.leaderOld = st.root;
   st.settled = vec4(0.0);
@@ -46,8 +46,7 @@ Stage beginStage(uint stage, mat4 head, Strand strand) {
   st.teleported = false;
   st.motion = vec2(0.0);
 #ifdef COLLIDERS
-  for (uint c = 0; c < kColliderCount; ++c)
-    stageSpheres[stage][c] = vec4((head * vec4(colliders[c].xyz, 1.0)).xyz, colliders[c].w);
+  for (uint c = 0; c < kColliderCount; ++c) stageSpheres[stage][c] = placedSphere(head, c);
 #endif
   return st;
 }
