@@ -65,11 +65,10 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
 
 // DFTL runs a frame's substeps pipelined through one sweep of each strand (up to 4 at a time, in
 // chunks beyond). Each stage does the arithmetic of a lone substep, so a frame must equal its
-// substeps dispatched one by one, bit for bit: with 4 substeps (one chunk), 8 (two of 4), 5 (3 + 2:
-// the last chunk part-full), 9 (three of 3: a middle chunk too), and when a NaN put into one
-// strand makes the first substep reset it, after
-// which the frame runs the remaining substeps one at a time. The diagnostics (the last substep's)
-// too.
+// substeps dispatched one by one, bit for bit, diagnostics (the last substep's) included: with 4
+// substeps (one chunk), 8 (two of 4), 5 (3 + 2: the last chunk part-full) and 9 (three of 3: a
+// middle chunk too), each also with a NaN put into one strand, which makes the first substep
+// reset it and the frame run the remaining substeps one at a time.
 TEST_F(GpuTest, PipelinedSubstepsEqualTheSubstepsOneByOne) {
   for (uint32_t substeps : {4u, 8u, 5u, 9u})
     for (bool poison : {false, true}) {

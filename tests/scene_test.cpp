@@ -141,7 +141,8 @@ TEST(FramePlan, DftlStagesFollowTheSubsteps) {
       if (key == name) return value;
     return -1;
   };
-  for (auto [substeps, stages, chunked] : {std::tuple{2u, 2, 0}, {3u, 3, 0}, {4u, 4, 0}, {5u, 3, 1}, {7u, 4, 1}, {8u, 4, 1}, {9u, 3, 1}, {13u, 4, 1}}) {
+  for (auto [substeps, stages, chunked] :
+       {std::tuple{2u, 2, 0}, {3u, 3, 0}, {4u, 4, 0}, {5u, 3, 1}, {7u, 4, 1}, {8u, 4, 1}, {9u, 3, 1}, {13u, 4, 1}}) {
     hair::Scene scene = hair::defaultScene();
     scene.solver.substeps = substeps;
     hair::FramePlan plan = planFor(scene);
