@@ -32,7 +32,7 @@ layout(constant_id = 4) const uint kIterations = 1;
 layout(constant_id = 5) const bool kBending = false;
 layout(constant_id = 6) const bool kStats = false;
 layout(constant_id = 7) const uint kMaxParticles = 16; // kSpecMaxParticles: the longest strand's count
-layout(constant_id = 9) const uint kStages = 4;       // kSpecStages, DFTL: substeps pipelined in one sweep, 1 to kMaxStages
+layout(constant_id = 9) const uint kStages = 4;       // kSpecStages, DFTL: substeps per sweep, 1 to kMaxStages
 layout(constant_id = 10) const bool kChunked = false; // kSpecChunked, DFTL: a frame may have more substeps than kStages
 
 layout(std430, binding = kBindingPositions) writeonly buffer Positions { vec4 positions[]; };    // read via positionsIn
@@ -48,7 +48,9 @@ layout(binding = kBindingRestLengths) uniform samplerBuffer restLengths;
 #ifdef COLLIDERS // the simulate_colliders.comp variant; without it there is no collision code or buffer
 layout(constant_id = 1) const uint kColliderCount = 1; // kSpecColliderCount
 layout(std430, binding = kBindingColliders) readonly buffer Colliders { vec4 colliders[]; };
-vec4 spheres[kColliderCount]; // this substep's spheres: xyz centre in simulation space, w radius
+// The spheres in simulation space (xyz centre, w radius) at each pipelined DFTL stage's substep;
+// the substeps run one at a time, and the diagnostics, use row 0.
+vec4 spheres[kMaxStages][kColliderCount];
 #endif
 
 layout(push_constant) uniform Push { FrameParams frame; };
@@ -114,36 +116,32 @@ vec3 sweptSphere(vec3 from, vec3 to, vec3 centre, float radius) {
 vec3 pushOutOfSpheres(vec3 p) {
 #ifdef COLLIDERS
   for (uint c = 0; c < kColliderCount; ++c) {
-    vec3 fromCentre = p - spheres[c].xyz;
-    if (dot(fromCentre, fromCentre) < spheres[c].w * spheres[c].w)
-      p = spheres[c].xyz + safeNormalize(fromCentre, vec3(0.0, 1.0, 0.0)) * spheres[c].w;
+    vec4 sphere = spheres[0][c];
+    vec3 fromCentre = p - sphere.xyz;
+    if (dot(fromCentre, fromCentre) < sphere.w * sphere.w)
+      p = sphere.xyz + safeNormalize(fromCentre, vec3(0.0, 1.0, 0.0)) * sphere.w;
   }
 #endif
   return p;
 }
 
-// Where substep's head transform `head` puts the strand's root, its growth direction there, and
-// collider c (xyz centre in simulation space, w radius). Every path takes them from here.
+// Where a substep's head transform `head` puts the strand's root, its growth direction there, and
+// the colliders (row `row` of spheres). Every path takes them from here.
 vec3 rootPosition(mat4 head, Strand strand) { return (head * vec4(strand.rootLocal.xyz, 1.0)).xyz; }
 vec3 rootGrowthDirection(mat4 head, Strand strand) {
   return safeNormalize(mat3(head) * strand.directionLocal.xyz, vec3(0.0, -1.0, 0.0));
 }
+void placeSpheres(uint row, mat4 head) {
 #ifdef COLLIDERS
-vec4 placedSphere(mat4 head, uint c) { return vec4((head * vec4(colliders[c].xyz, 1.0)).xyz, colliders[c].w); }
+  for (uint c = 0; c < kColliderCount; ++c)
+    spheres[row][c] = vec4((head * vec4(colliders[c].xyz, 1.0)).xyz, colliders[c].w);
 #endif
+}
 
 #include "simulate_dftl.glsl"
 #include "simulate_dftl_pipelined.glsl"
 #include "simulate_pbd.glsl"
 #include "simulate_guards.glsl"
-
-#ifdef COLLIDERS
-void placeSpheres(mat4 head) {
-  for (uint c = 0; c < kColliderCount; ++c) spheres[c] = placedSphere(head, c);
-}
-#else
-void placeSpheres(mat4 head) {}
-#endif
 
 // Substeps `from` to the last, one at a time, on the strand in x[] and v[], each ending with the
 // guards. Leaves the last one's motion and guard flags.
@@ -151,7 +149,7 @@ void substepsInTurn(Strand strand, uint first, uint count, uint from, inout vec2
                     inout bool nonFinite) {
   for (uint s = from; s < frame.substeps; ++s) {
     mat4 head = headTransforms[s]; // head space to simulation space at the end of substep s
-    placeSpheres(head);
+    placeSpheres(0, head);
     vec3 root = rootPosition(head, strand);
     vec3 rootDirection = rootGrowthDirection(head, strand);
     teleported = distance(root, x[0].xyz) > frame.guards.x;
@@ -215,7 +213,7 @@ void main() {
     writeTangents(first, count, rootDirection);
   }
   if (kStats) {
-    placeSpheres(lastHead);
+    placeSpheres(0, lastHead);
     writeStats(strandIndex, first, count, motion, nonFinite, teleported);
   }
 }

@@ -5,11 +5,12 @@
 // So substep g can settle particle i as soon as substep g - 1 has settled particles i and i + 1.
 // Stage s (substep base + s) therefore works one particle behind stage s - 1: at step t, after
 // stage s - 1 has settled particle t - s + 1 (and with it the velocity of t - s), stage s settles
-// particle t - s from that velocity and stage s - 1's previous position of it. Every stage is its own set of variables, so the strand's state between substeps never
-// goes to memory: on lavapipe each indexed access of the invocation's arrays is code for one SIMD
-// lane at a time (about 40% of a profile of the kernel that stepped the arrays once per substep),
-// and on a GPU those arrays are local memory. Each stage does exactly the arithmetic of dftlStep,
-// in the same order, so the result is the same bit for bit.
+// particle t - s from that velocity and stage s - 1's previous position of it. Every stage is its
+// own set of variables, so the strand's state between substeps never goes to memory: on lavapipe
+// each indexed access of the invocation's arrays is code for one SIMD lane at a time (about 40% of
+// a profile of the kernel that stepped the arrays once per substep), and on a GPU those arrays are
+// local memory. Each stage is built from the pieces dftlStep uses (simulate_dftl.glsl), in the
+// same order, so the result is the same bit for bit.
 //
 // A guard (a root teleport, or a non-finite value with the guards on) needs the strand reset at the
 // end of that substep and the later substeps run from the rest pose, which a pipeline that has
@@ -29,10 +30,6 @@ struct Stage {
   vec2 motion;        // kStats: realized kinetic energy and largest realized speed
 };
 
-#ifdef COLLIDERS
-vec4 stageSpheres[kMaxStages][kColliderCount]; // each stage's spheres in simulation space
-#endif
-
 Stage beginStage(uint stage, mat4 head, Strand strand) {
   Stage st;
   st.root = rootPosition(head, strand);
@@ -45,33 +42,22 @@ Stage beginStage(uint stage, mat4 head, Strand strand) {
   st.finite = true;
   st.teleported = false;
   st.motion = vec2(0.0);
-#ifdef COLLIDERS
-  for (uint c = 0; c < kColliderCount; ++c) stageSpheres[stage][c] = placedSphere(head, c);
-#endif
+  placeSpheres(stage, head);
   return st;
 }
 
 // One step of a stage: particle i (which may lie outside the strand while the pipeline fills and
 // drains; nothing it computes then is used) from its previous-substep position and rest length
-// (`before`) and velocity `v`. Mirrors dftlStep's loop body.
+// (`before`) and velocity `v`. dftlStep's loop body, from the same pieces.
 void advanceStage(inout Stage st, uint stage, int i, int count, vec4 before, vec3 v) {
   float dt = frame.gravityDt.w;
-  vec3 gravity = frame.gravityDt.xyz;
   vec3 old = before.xyz;
   float len = before.w;
-  vec3 predicted = old + dt * v + dt * dt * gravity;
-  vec3 q = st.leader + len * safeNormalize(predicted - st.leader, st.direction);
-#ifdef COLLIDERS
-  for (uint c = 0; c < kColliderCount; ++c) {
-    vec4 sphere = stageSpheres[stage][c];
-    vec3 swept = sweptSphere(old, q, sphere.xyz, sphere.w);
-    if (swept != q) q = st.leader + len * safeNormalize(swept - st.leader, st.direction);
-    q = collideSphere(st.leader, q, len, sphere.xyz, sphere.w);
-  }
-#endif
+  vec3 predicted;
+  vec3 q = settleParticle(st.leader, old, v, len, st.direction, stage, predicted);
   vec3 correction = q - predicted;
-  vec3 velocity = frame.velocityDecay * (st.leader - st.leaderOld) / dt - frame.damping * correction / dt;
-  if (i == count) velocity = frame.velocityDecay * (st.leader - st.leaderOld) / dt; // d_{n+1} = 0
+  vec3 velocity = leaderVelocity(st.leader, st.leaderOld) - frame.damping * correction / dt;
+  if (i == count) velocity = leaderVelocity(st.leader, st.leaderOld); // d_{n+1} = 0
   if (i == 0) {
     st.teleported = distance(st.root, old) > frame.guards.x;
     velocity = (st.root - old) / dt;
@@ -80,10 +66,7 @@ void advanceStage(inout Stage st, uint stage, int i, int count, vec4 before, vec
   if (i == 0 || (i >= 2 && i <= count)) st.finite = st.finite && isFinite(velocity);
   if (i >= 1 && i < count) {
     st.finite = st.finite && isFinite(q);
-    if (kStats) {
-      vec3 realized = (q - old) / dt;
-      st.motion = vec2(st.motion.x + 0.5 * dot(realized, realized), max(st.motion.y, length(realized)));
-    }
+    if (kStats) st.motion = addMotion(st.motion, q, old);
     st.direction = safeNormalize(q - st.leader, st.direction);
     st.leaderOld = old;
     st.leader = q;

@@ -34,9 +34,9 @@ void writeStats(uint strandIndex, uint first, uint count, vec2 motion, bool nonF
     if (p.w > 0.0) result.potential -= dot(frame.gravityDt.xyz, p.xyz) / p.w;
 #ifdef COLLIDERS
     float depth = 0.0;
-    for (uint c = 0; c < kColliderCount; ++c) depth = max(depth, spheres[c].w - distance(p.xyz, spheres[c].xyz));
+    for (uint c = 0; c < kColliderCount; ++c) depth = max(depth, spheres[0][c].w - distance(p.xyz, spheres[0][c].xyz));
     result.maxPenetration = max(result.maxPenetration, depth);
-    result.penetrating += depth > 1e-4 * spheres[0].w ? 1 : 0;
+    result.penetrating += depth > 1e-4 * spheres[0][0].w ? 1 : 0;
 #endif
   }
   result.kinetic = motion.x;

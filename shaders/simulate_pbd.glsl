@@ -76,7 +76,8 @@ vec2 pbdStep(uint count, vec3 root, out bool finite) {
     start[i] = old;
     vec3 predicted = x[i].w > 0.0 ? old + dt * v[i] + dt * dt * gravity : old;
 #ifdef COLLIDERS
-    for (uint c = 0; c < kColliderCount; ++c) predicted = sweptSphere(old, predicted, spheres[c].xyz, spheres[c].w);
+    for (uint c = 0; c < kColliderCount; ++c)
+      predicted = sweptSphere(old, predicted, spheres[0][c].xyz, spheres[0][c].w);
 #endif
     x[i].xyz = predicted;
     if (kKeepLambdas) scratch[i] = vec4(0.0);
