@@ -8,6 +8,8 @@
 #include "shared.h"
 
 #include <algorithm>
+#include <cstdio>
+#include <cstdlib>
 
 namespace hair {
 namespace {
@@ -129,6 +131,24 @@ const PipelinePlan* FramePlan::pipeline(const std::string& name) const {
 uint64_t tileCount(uint32_t width, uint32_t height) {
   const uint64_t size = gpu::kResolveLocalSize;
   return (width + size - 1) / size * ((height + size - 1) / size);
+}
+
+uint32_t specConstantId(const std::string& name) {
+  const std::pair<const char*, uint32_t> ids[] = {{"local_size", gpu::kSpecLocalSize},
+                                                   {"collider_count", gpu::kSpecColliderCount},
+                                                   {"secondary_lobe", gpu::kSpecSecondaryLobe},
+                                                   {"solver", gpu::kSpecSolver},
+                                                   {"iterations", gpu::kSpecIterations},
+                                                   {"bending", gpu::kSpecBending},
+                                                   {"stats", gpu::kSpecStats},
+                                                   {"max_particles", gpu::kSpecMaxParticles},
+                                                   {"samples", gpu::kSpecSamples},
+                                                   {"stages", gpu::kSpecStages},
+                                                   {"chunked", gpu::kSpecChunked}};
+  for (const auto& [key, id] : ids)
+    if (name == key) return id;
+  std::fprintf(stderr, "specConstantId: the plan names a specialization constant no shader has: %s\n", name.c_str());
+  std::abort();
 }
 
 const char* solverName(SolverMethod method) {

@@ -69,6 +69,11 @@ FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& hea
 // The compute rasterizer's tiles (shared.h kResolveLocalSize pixels square) over an image.
 uint64_t tileCount(uint32_t width, uint32_t height);
 
+// The shader constant_id (shared.h kSpec*) a planned specialization constant's name stands for.
+// Pipelines are created with exactly the constants their plan lists, through this, so what
+// `strands plan` prints is what is compiled; a name no shader declares aborts with a message.
+uint32_t specConstantId(const std::string& name);
+
 const char* solverName(SolverMethod method);
 nlohmann::json planToJson(const FramePlan& plan);
 

@@ -58,7 +58,7 @@ VkPipeline createStrandPipeline(const vk::Context& context, const StrandRenderer
   desc.vertex = vk::loadShader(context, shaders.front());
   desc.geometry = vertexExpansion ? VK_NULL_HANDLE : vk::loadShader(context, shaders[1]);
   desc.fragment = vk::loadShader(context, shaders.back());
-  desc.constants.set(gpu::kSpecSecondaryLobe, plan.secondaryLobe ? 1 : 0);
+  for (const auto& [name, value] : plan.pipeline("strands")->constants) desc.constants.set(specConstantId(name), value);
   desc.topology = vertexExpansion ? VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST : VK_PRIMITIVE_TOPOLOGY_LINE_LIST;
   desc.colorFormat = kColorFormat;
   desc.depthFormat = kDepthFormat;
@@ -107,18 +107,18 @@ void createComputePipelines(const vk::Context& context, const FramePlan& plan, S
   renderer.computeSetLayout = vk::createPushDescriptorLayout(context, bindings);
   renderer.computeLayout =
       vk::createPipelineLayout(context, renderer.computeSetLayout, compute, sizeof(gpu::DrawParams));
-  vk::SpecConstants constants;
-  constants.set(gpu::kSpecSamples, plan.samples);
-  VkShaderModule raster = vk::loadShader(context, plan.pipeline("strands_raster")->shaders.front());
-  renderer.rasterPipeline = vk::createComputePipeline(context, renderer.computeLayout, raster, constants);
-  VkShaderModule list = vk::loadShader(context, plan.pipeline("strands_list")->shaders.front());
-  renderer.listPipeline = vk::createComputePipeline(context, renderer.computeLayout, list, vk::SpecConstants{});
-  vkDestroyShaderModule(context.device, list, nullptr);
-  constants.set(gpu::kSpecSecondaryLobe, plan.secondaryLobe ? 1 : 0);
-  VkShaderModule resolve = vk::loadShader(context, plan.pipeline("strands_resolve")->shaders.front());
-  renderer.resolvePipeline = vk::createComputePipeline(context, renderer.computeLayout, resolve, constants);
-  vkDestroyShaderModule(context.device, raster, nullptr);
-  vkDestroyShaderModule(context.device, resolve, nullptr);
+  auto create = [&](const char* name) { // the planned shader with the planned constants
+    const PipelinePlan& planned = *plan.pipeline(name);
+    vk::SpecConstants constants;
+    for (const auto& [constant, value] : planned.constants) constants.set(specConstantId(constant), value);
+    VkShaderModule shader = vk::loadShader(context, planned.shaders.front());
+    VkPipeline pipeline = vk::createComputePipeline(context, renderer.computeLayout, shader, constants);
+    vkDestroyShaderModule(context.device, shader, nullptr);
+    return pipeline;
+  };
+  renderer.rasterPipeline = create("strands_raster");
+  renderer.listPipeline = create("strands_list");
+  renderer.resolvePipeline = create("strands_resolve");
 }
 
 void createPipelines(const vk::Context& context, const FramePlan& plan, StrandRenderer& renderer) {

@@ -44,17 +44,7 @@ void createPipeline(const vk::Context& context, const FramePlan& plan, Simulatio
   simulation.layout = vk::createPipelineLayout(context, simulation.setLayout, compute, sizeof(gpu::FrameParams));
   const PipelinePlan& planned = *plan.pipeline("simulate");
   vk::SpecConstants constants;
-  constants.set(gpu::kSpecLocalSize, gpu::kSimulateLocalSize);
-  for (const auto& [name, value] : planned.constants) {
-    if (name == "solver") constants.set(gpu::kSpecSolver, value);
-    if (name == "iterations") constants.set(gpu::kSpecIterations, value);
-    if (name == "bending") constants.set(gpu::kSpecBending, value);
-    if (name == "stats") constants.set(gpu::kSpecStats, value);
-    if (name == "collider_count") constants.set(gpu::kSpecColliderCount, value);
-    if (name == "max_particles") constants.set(gpu::kSpecMaxParticles, value);
-    if (name == "stages") constants.set(gpu::kSpecStages, value);
-    if (name == "chunked") constants.set(gpu::kSpecChunked, value);
-  }
+  for (const auto& [name, value] : planned.constants) constants.set(specConstantId(name), value);
   VkShaderModule shader = vk::loadShader(context, planned.shaders.front());
   simulation.pipeline = vk::createComputePipeline(context, simulation.layout, shader, constants);
   vkDestroyShaderModule(context.device, shader, nullptr);
