@@ -92,7 +92,7 @@ public:
   }
 
   // One of `choices`; returns its index, or -1 when absent or wrong.
-  int choice(const char* key, std::initializer_list<const char*> choices) {
+  int choice(const char* key, const std::vector<const char*>& choices) {
     const json* value = take(key);
     if (!value) return -1;
     std::string list;
@@ -286,7 +286,7 @@ void readScene(Reader& r, Scene& scene) {
     o.count("height", scene.height, 16, 16384);
     o.count("msaa", scene.msaa, 1, 8);
     if (o.ok() && (scene.msaa & (scene.msaa - 1)) != 0) o.fail("msaa", "must be 1, 2, 4 or 8 (got " + std::to_string(scene.msaa) + ")");
-    int expansion = o.choice("expansion", {"auto", "geometry", "vertex", "compute"});
+    int expansion = o.choice("expansion", expansionNames());
     if (expansion >= 0) scene.expansion = Expansion(expansion);
   });
   r.finish();
@@ -440,9 +440,11 @@ bool loadScene(const std::string& path, Scene& scene, std::string& error) {
   return parseScene(text.str(), path, directory, scene, error);
 }
 
-const char* expansionName(Expansion expansion) {
-  const char* names[] = {"auto", "geometry", "vertex", "compute"};
-  return names[int(expansion)];
+const std::vector<const char*>& expansionNames() {
+  static const std::vector<const char*> names = {"auto", "geometry", "vertex", "compute"};
+  return names;
 }
+
+const char* expansionName(Expansion expansion) { return expansionNames()[size_t(expansion)]; }
 
 } // namespace hair

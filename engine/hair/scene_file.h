@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include <string>
+#include <vector>
 
 namespace hair {
 
@@ -19,7 +20,9 @@ bool parseScene(const std::string& text, const std::string& name, const std::str
                 std::string& error);
 // Every field of `scene`, in the file format (what a scene file would say to produce it).
 nlohmann::json sceneToJson(const Scene& scene);
-// "auto", "geometry", "vertex" or "compute", as scene files and --expansion spell them.
+// "auto", "geometry", "vertex" and "compute" in Expansion's order, as scene files and --expansion
+// spell them.
+const std::vector<const char*>& expansionNames();
 const char* expansionName(Expansion expansion);
 
 } // namespace hair

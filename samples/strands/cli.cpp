@@ -123,13 +123,16 @@ const std::vector<Flag>& flags() {
        "segments to pixels: auto (per device), geometry (geometry shader), vertex (vertex shader) or "
        "compute (compute rasterizer)",
        [](Options& o, const std::string& v) {
-         const char* names[] = {"auto", "geometry", "vertex", "compute"};
-         for (int i = 0; i < 4; ++i)
+         const std::vector<const char*>& names = hair::expansionNames();
+         std::string list;
+         for (size_t i = 0; i < names.size(); ++i) {
            if (v == names[i]) {
              o.scene.expansion = hair::Expansion(i);
              return std::string();
            }
-         return "must be auto, geometry, vertex or compute" + got(v);
+           list += std::string(i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];
+         }
+         return "must be " + list + got(v);
        }},
       {"--no-collision", "view render bench plan", nullptr, "strands pass through the head",
        [](Options& o, const std::string&) { o.scene.colliders.clear(); return std::string(); }},
