@@ -151,10 +151,7 @@ uint32_t specConstantId(const std::string& name) {
   std::abort();
 }
 
-const char* solverName(SolverMethod method) {
-  const char* names[] = {"dftl", "ftl", "pbd_gauss_seidel", "pbd_jacobi", "xpbd"};
-  return names[int(method)];
-}
+const char* solverName(SolverMethod method) { return solverNames()[size_t(method)]; }
 
 FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& headMesh, uint32_t samples,
                    bool diagnostics) {

@@ -195,7 +195,7 @@ void readHead(Reader& r, Head& head) {
 
 void readSolver(Reader& r, Solver& solver) {
   r.boolean("simulate", solver.simulate);
-  int method = r.choice("method", {"dftl", "ftl", "pbd_gauss_seidel", "pbd_jacobi", "xpbd"});
+  int method = r.choice("method", solverNames());
   if (method >= 0) solver.method = SolverMethod(method);
   r.number("dt", solver.frameSeconds, 0.0, 1.0, true);
   r.count("substeps", solver.substeps, 1, 1000);
@@ -335,8 +335,7 @@ json materialJson(const MaterialSettings& m) {
 
 
 json solverJson(const Solver& s) {
-  const char* methods[] = {"dftl", "ftl", "pbd_gauss_seidel", "pbd_jacobi", "xpbd"};
-  return {{"simulate", s.simulate}, {"method", methods[int(s.method)]}, {"dt", s.frameSeconds},
+  return {{"simulate", s.simulate}, {"method", solverNames()[size_t(s.method)]}, {"dt", s.frameSeconds},
           {"substeps", s.substeps}, {"max_substep", s.maxSubstepSeconds}, {"damping", s.damping},
           {"iterations", s.iterations}, {"relaxation", s.relaxation}, {"stretch_compliance", s.stretchCompliance},
           {"bending", s.bending}, {"bend_compliance", s.bendCompliance}, {"damping_per_second", s.dampingPerSecond},
@@ -446,5 +445,10 @@ const std::vector<const char*>& expansionNames() {
 }
 
 const char* expansionName(Expansion expansion) { return expansionNames()[size_t(expansion)]; }
+
+const std::vector<const char*>& solverNames() {
+  static const std::vector<const char*> names = {"dftl", "ftl", "pbd_gauss_seidel", "pbd_jacobi", "xpbd"};
+  return names;
+}
 
 } // namespace hair

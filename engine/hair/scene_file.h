@@ -24,5 +24,8 @@ nlohmann::json sceneToJson(const Scene& scene);
 // spell them.
 const std::vector<const char*>& expansionNames();
 const char* expansionName(Expansion expansion);
+// "dftl", "ftl", "pbd_gauss_seidel", "pbd_jacobi" and "xpbd" in SolverMethod's order, as scene
+// files spell them (solverName in plan.h names one).
+const std::vector<const char*>& solverNames();
 
 } // namespace hair
