@@ -8,6 +8,14 @@
 // setting up and binning 300k sub-pixel triangles; here a segment costs a walk over the few
 // pixels it touches.
 //
+// A sample's key only ever decreases, so before its atomic a sample reads the key's depth half
+// through the texel view the resolve reads (kBindingVisibilityIn) and skips the atomic when its
+// own depth is already greater. That read is not ordered with the other invocations' atomics, so
+// it may see an older key, never a nearer one than the sample's true key: a stale read only costs
+// an atomic that loses. The depth half is one aligned 32-bit word, so it is never half old, half
+// new. Hair is many layers deep, so most samples lose, and lavapipe, which runs the lanes' atomics
+// one after another, skips most of them.
+//
 // Differences from the fixed-function path: a segment with a corner behind the eye (w <= 0) is
 // dropped rather than clipped; edges are inclusive (a sample on the edge two triangles share is
 // tested by both, to the same effect); positions are not snapped to a sub-pixel grid.
@@ -21,6 +29,7 @@ layout(local_size_x = kRasterLocalSize) in;
 layout(constant_id = 8) const uint kSamples = 4; // kSpecSamples: 1, 2, 4 or 8
 
 layout(std430, binding = kBindingVisibility) buffer Visibility { uint64_t visibility[]; };
+layout(binding = kBindingVisibilityIn) uniform usamplerBuffer visibilityRead; // the same keys: x segment, y depth bits
 
 layout(push_constant) uniform Push { DrawParams draw; };
 
@@ -127,10 +136,22 @@ void rasterize(uint segment) {
     for (int v = v0; v <= v1; ++v) {
       uvec2 pixel = yMajor ? uvec2(v, u) : uvec2(u, v);
       uint base = (pixel.y * draw.width + pixel.x) * kSamples;
+      float depth[kSamples];
+      uint nearer = 0u; // the samples the segment covers, nearer than their keys' depth when read
       for (uint s = 0u; s < kSamples; ++s) {
-        vec2 p = vec2(pixel) + samplePosition(s);
-        float depth = min(depthAt(triangle0, p), depthAt(triangle1, p));
-        if (depth >= 0.0 && depth <= 1.0) atomicMin(visibility[base + s], (uint64_t(floatBitsToUint(depth)) << 32) | id);
+        depth[s] = min(depthAt(triangle0, vec2(pixel) + samplePosition(s)), depthAt(triangle1, vec2(pixel) + samplePosition(s)));
+        bool covered = depth[s] >= 0.0 && depth[s] <= 1.0;
+        if (covered && floatBitsToUint(depth[s]) <= texelFetch(visibilityRead, int(base + s)).y) nearer |= 1u << s;
+      }
+      // A loop, not a branch per sample: lavapipe runs an atomic's lane loop even when no lane is
+      // active, and a loop only as often as its busiest lane needs. The sample's depth is picked
+      // with selects: an array indexed at run time lives in memory, one lane at a time.
+      while (nearer != 0u) {
+        uint s = findLSB(nearer);
+        nearer &= nearer - 1u;
+        float sampleDepth = depth[0];
+        for (uint k = 1u; k < kSamples; ++k) sampleDepth = k == s ? depth[k] : sampleDepth;
+        atomicMin(visibility[base + s], (uint64_t(floatBitsToUint(sampleDepth)) << 32) | id);
       }
     }
   }

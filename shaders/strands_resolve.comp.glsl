@@ -70,34 +70,30 @@ void resolveTile(uint tile) {
   ivec2 pixel = ivec2(uvec2(tile % grid.x, tile / grid.x) * kResolveLocalSize + gl_LocalInvocationID.xy);
   if (pixel.x >= int(draw.width) || pixel.y >= int(draw.height)) return;
   uint base = (uint(pixel.y) * draw.width + uint(pixel.x)) * kSamples;
-  // The distinct segments the samples show, each with how many samples show it; the head's
-  // samples are summed as they are read.
-  uint segment[kSamples];
-  uint count[kSamples];
-  uint segments = 0u;
+  // Each sample's segment, or all ones where the head is nearer; the head's samples are summed as
+  // they are read. Variables, not an array indexed at run time, which lavapipe keeps in memory
+  // and reads one lane at a time.
+  uint key[kSamples];
+  uint strands = 0u; // the samples a strand shows
   vec3 sum = vec3(0.0);
   for (uint s = 0u; s < kSamples; ++s) {
-    uvec2 key = texelFetch(visibility, int(base + s)).xy; // all ones (no strand) has NaN depth: fails the test
-    if (!(uintBitsToFloat(key.y) < headSampleDepth(pixel, int(s)))) {
-      sum += headSample(pixel, int(s));
-      continue;
-    }
-    bool known = false;
-    for (uint i = 0u; i < s; ++i) {
-      bool same = i < segments && segment[i] == key.x;
-      count[i] += same ? 1u : 0u;
-      known = known || same;
-    }
-    if (!known) {
-      segment[segments] = key.x;
-      count[segments] = 1u;
-      ++segments;
-    }
+    uvec2 texel = texelFetch(visibility, int(base + s)).xy; // all ones (no strand) has NaN depth: fails the test
+    bool strand = uintBitsToFloat(texel.y) < headSampleDepth(pixel, int(s));
+    key[s] = strand ? texel.x : 0xFFFFFFFFu;
+    strands |= strand ? 1u << s : 0u;
+    if (!strand) sum += headSample(pixel, int(s));
   }
-  if (segments == 0u) return;
-  // Lavapipe runs both sides of a branch for all its lanes, but a loop only as often as its
-  // busiest lane needs: each distinct segment is shaded once.
-  for (uint i = 0u; i < segments; ++i) sum += float(count[i]) * shadeSegment(segment[i], vec2(pixel) + 0.5);
+  if (strands == 0u) return;
+  // Each distinct segment is shaded once and weighted by the samples that show it. Lavapipe runs
+  // both sides of a branch for all its lanes, but a loop only as often as its busiest lane needs.
+  while (strands != 0u) {
+    uint first = findLSB(strands), segment = key[0];
+    for (uint s = 1u; s < kSamples; ++s) segment = s == first ? key[s] : segment;
+    uint same = 0u;
+    for (uint s = 0u; s < kSamples; ++s) same |= key[s] == segment ? 1u << s : 0u;
+    strands &= ~same;
+    sum += float(bitCount(same)) * shadeSegment(segment, vec2(pixel) + 0.5);
+  }
   imageStore(resolved, pixel, vec4(sum / float(kSamples), 1.0));
 }
 

@@ -83,7 +83,7 @@ VkPipeline createHeadPipeline(const vk::Context& context, const StrandRenderer& 
 }
 
 // The compute rasterizer's three pipelines share one layout: the raster pass reads the strands and
-// writes the visibility buffer and the tile marks, the list pass lists the marked tiles, and the
+// the keys and writes the keys and the tile marks, the list pass lists the marked tiles, and the
 // resolve pass reads the strands, the keys, the list, the material, the textures and the head
 // pass's samples, and writes the resolved image.
 void createComputePipelines(const vk::Context& context, const FramePlan& plan, StrandRenderer& renderer) {
@@ -392,12 +392,14 @@ void rasterizeStrands(VkCommandBuffer cmd, const vk::Context& context, const Str
   vkCmdFillBuffer(cmd, renderer.visibility.buffer, 0, VK_WHOLE_SIZE, 0xFFFFFFFFu);
   uint64_t marks = gpu::kTilesHeaderUints + tileCount(draw.width, draw.height); // the header and a mark per tile
   vkCmdFillBuffer(cmd, renderer.tiles.buffer, 0, marks * sizeof(uint32_t), 0u);
-  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, compute, readWrite);
+  vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, compute,
+                    readWrite | VK_ACCESS_2_SHADER_SAMPLED_READ_BIT); // the keys are read as texels too
   VkDescriptorBufferInfo keys = {renderer.visibility.buffer, 0, VK_WHOLE_SIZE};
   VkDescriptorBufferInfo tiles = {renderer.tiles.buffer, 0, VK_WHOLE_SIZE};
   std::vector<VkWriteDescriptorSet> writes = strandTexelWrites(renderer);
   writes.push_back(vk::storageBufferWrite(gpu::kBindingVisibility, &keys));
   writes.push_back(vk::storageBufferWrite(gpu::kBindingTiles, &tiles));
+  writes.push_back(vk::uniformTexelBufferWrite(gpu::kBindingVisibilityIn, &renderer.texelViews[4])); // the keys' depths, read
   context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.computeLayout, 0, uint32_t(writes.size()),
                                writes.data());
   vkCmdPushConstants(cmd, renderer.computeLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(draw), &draw);
