@@ -139,7 +139,8 @@ void rasterize(uint segment) {
       float depth[kSamples];
       uint nearer = 0u; // the samples the segment covers, nearer than their keys' depth when read
       for (uint s = 0u; s < kSamples; ++s) {
-        depth[s] = min(depthAt(triangle0, vec2(pixel) + samplePosition(s)), depthAt(triangle1, vec2(pixel) + samplePosition(s)));
+        vec2 p = vec2(pixel) + samplePosition(s);
+        depth[s] = min(depthAt(triangle0, p), depthAt(triangle1, p));
         bool covered = depth[s] >= 0.0 && depth[s] <= 1.0;
         if (covered && floatBitsToUint(depth[s]) <= texelFetch(visibilityRead, int(base + s)).y) nearer |= 1u << s;
       }
