@@ -71,8 +71,8 @@ void resolveTile(uint tile) {
   if (pixel.x >= int(draw.width) || pixel.y >= int(draw.height)) return;
   uint base = (uint(pixel.y) * draw.width + uint(pixel.x)) * kSamples;
   // Each sample's segment, or all ones where the head is nearer; the head's samples are summed as
-  // they are read. Variables, not an array indexed at run time, which lavapipe keeps in memory
-  // and reads one lane at a time.
+  // they are read. The arrays are indexed by constants once the sample loops unroll, and picked
+  // from with selects: lavapipe keeps an array indexed at run time in memory, one lane at a time.
   uint key[kSamples];
   uint strands = 0u; // the samples a strand shows
   vec3 sum = vec3(0.0);
