@@ -133,6 +133,8 @@ uint64_t tileCount(uint32_t width, uint32_t height) {
   return (width + size - 1) / size * ((height + size - 1) / size);
 }
 
+namespace {
+
 uint32_t specConstantId(const std::string& name) {
   const std::pair<const char*, uint32_t> ids[] = {{"local_size", gpu::kSpecLocalSize},
                                                    {"collider_count", gpu::kSpecColliderCount},
@@ -147,8 +149,16 @@ uint32_t specConstantId(const std::string& name) {
                                                    {"chunked", gpu::kSpecChunked}};
   for (const auto& [key, id] : ids)
     if (name == key) return id;
-  std::fprintf(stderr, "specConstantId: the plan names a specialization constant no shader has: %s\n", name.c_str());
+  std::fprintf(stderr, "specConstants: the plan names a specialization constant no shader has: %s\n", name.c_str());
   std::abort();
+}
+
+} // namespace
+
+vk::SpecConstants specConstants(const PipelinePlan& pipeline) {
+  vk::SpecConstants constants;
+  for (const auto& [name, value] : pipeline.constants) constants.set(specConstantId(name), value);
+  return constants;
 }
 
 const char* solverName(SolverMethod method) { return solverNames()[size_t(method)]; }

@@ -9,6 +9,8 @@
 #include "scene.h"
 #include "strands.h"
 
+#include "../vk/pipeline.h"
+
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
@@ -69,10 +71,10 @@ FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& hea
 // The compute rasterizer's tiles (shared.h kResolveLocalSize pixels square) over an image.
 uint64_t tileCount(uint32_t width, uint32_t height);
 
-// The shader constant_id (shared.h kSpec*) a planned specialization constant's name stands for.
+// A planned pipeline's specialization constants by shader constant_id (shared.h kSpec*).
 // Pipelines are created with exactly the constants their plan lists, through this, so what
 // `strands plan` prints is what is compiled; a name no shader declares aborts with a message.
-uint32_t specConstantId(const std::string& name);
+vk::SpecConstants specConstants(const PipelinePlan& pipeline);
 
 const char* solverName(SolverMethod method);
 nlohmann::json planToJson(const FramePlan& plan);

@@ -58,7 +58,7 @@ VkPipeline createStrandPipeline(const vk::Context& context, const StrandRenderer
   desc.vertex = vk::loadShader(context, shaders.front());
   desc.geometry = vertexExpansion ? VK_NULL_HANDLE : vk::loadShader(context, shaders[1]);
   desc.fragment = vk::loadShader(context, shaders.back());
-  for (const auto& [name, value] : plan.pipeline("strands")->constants) desc.constants.set(specConstantId(name), value);
+  desc.constants = specConstants(*plan.pipeline("strands"));
   desc.topology = vertexExpansion ? VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST : VK_PRIMITIVE_TOPOLOGY_LINE_LIST;
   desc.colorFormat = kColorFormat;
   desc.depthFormat = kDepthFormat;
@@ -109,10 +109,8 @@ void createComputePipelines(const vk::Context& context, const FramePlan& plan, S
       vk::createPipelineLayout(context, renderer.computeSetLayout, compute, sizeof(gpu::DrawParams));
   auto create = [&](const char* name) { // the planned shader with the planned constants
     const PipelinePlan& planned = *plan.pipeline(name);
-    vk::SpecConstants constants;
-    for (const auto& [constant, value] : planned.constants) constants.set(specConstantId(constant), value);
     VkShaderModule shader = vk::loadShader(context, planned.shaders.front());
-    VkPipeline pipeline = vk::createComputePipeline(context, renderer.computeLayout, shader, constants);
+    VkPipeline pipeline = vk::createComputePipeline(context, renderer.computeLayout, shader, specConstants(planned));
     vkDestroyShaderModule(context.device, shader, nullptr);
     return pipeline;
   };

@@ -43,10 +43,8 @@ void createPipeline(const vk::Context& context, const FramePlan& plan, Simulatio
   simulation.setLayout = vk::createPushDescriptorLayout(context, bindings);
   simulation.layout = vk::createPipelineLayout(context, simulation.setLayout, compute, sizeof(gpu::FrameParams));
   const PipelinePlan& planned = *plan.pipeline("simulate");
-  vk::SpecConstants constants;
-  for (const auto& [name, value] : planned.constants) constants.set(specConstantId(name), value);
   VkShaderModule shader = vk::loadShader(context, planned.shaders.front());
-  simulation.pipeline = vk::createComputePipeline(context, simulation.layout, shader, constants);
+  simulation.pipeline = vk::createComputePipeline(context, simulation.layout, shader, specConstants(planned));
   vkDestroyShaderModule(context.device, shader, nullptr);
 }
 
