@@ -56,7 +56,7 @@ SHARED_CONST kBindingVisibility = 9;       // uint64_t[width * height * samples]
 SHARED_CONST kBindingHeadColor = 10;       // the multisampled colour attachment (sampled)
 SHARED_CONST kBindingHeadDepth = 11;       // the depth attachment (sampled)
 SHARED_CONST kBindingResolved = 12;        // the RGBA8 resolved image (storage)
-SHARED_CONST kBindingVisibilityIn = 13;    // the same keys as a uniform texel buffer (RG32UI)
+SHARED_CONST kBindingVisibilityIn = 13;    // the same keys as a uniform texel buffer (RG32UI; R32UI in the raster)
 SHARED_CONST kBindingTiles = 14;           // TilesHeader, then uint[tiles] marks, then uint[tiles] listed tiles
 
 // Workgroup sizes of the compute rasterizer: one invocation per segment, one workgroup that lists

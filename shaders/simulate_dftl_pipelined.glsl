@@ -117,26 +117,27 @@ void sweepChunk(Strand strand, uint first, int n, uint base, bool firstChunk, bo
     if (!lastChunk) { // stage 0 of the next chunk reads these; stage 0 here is past them
       if (i >= 0 && i < n) x[i].xyz = settled.xyz;
       if (hasVelocity) v[settledVelocity] = settledV;
-      continue;
-    }
-    if (hasVelocity) velocities[first + settledVelocity].xyz = settledV;
-    if (i >= 0 && i < n) {
-      vec3 p = settled.xyz;
-      positions[first + i].xyz = p;
-      if (kStats) { // for writeStats: the position with its inverse mass (w, which nothing writes,
-        // so the texel view's value is current), and the rest length
-        x[i] = vec4(p, texelFetch(positionsIn, int(first) + i).w);
-        restLength[i] = settled.w;
+    } else {
+      if (hasVelocity) velocities[first + settledVelocity].xyz = settledV;
+      if (i >= 0 && i < n) {
+        vec3 p = settled.xyz;
+        positions[first + i].xyz = p;
+        if (kStats) { // for writeStats: the position with its inverse mass (w, which nothing writes,
+          // so the texel view's value is current), and the rest length
+          x[i] = vec4(p, texelFetch(positionsIn, int(first) + i).w);
+          restLength[i] = settled.w;
+        }
+        if (i == 0) beforePrevious = p;
+        if (i >= 1) { // tangent i - 1, as writeTangents: from particle i - 2 (0 at the root) to i
+          vec3 tangent = safeNormalize(p - (i >= 2 ? beforePrevious : previous), fallback);
+          tangents[first + i - 1] = packUnitVector(tangent);
+          fallback = tangent;
+          beforePrevious = previous;
+        }
+        previous = p;
       }
-      if (i == 0) beforePrevious = p;
-      if (i >= 1) { // tangent i - 1, as writeTangents: from particle i - 2 (0 at the root) to i
-        vec3 tangent = safeNormalize(p - (i >= 2 ? beforePrevious : previous), fallback);
-        tangents[first + i - 1] = packUnitVector(tangent);
-        fallback = tangent;
-        beforePrevious = previous;
-      }
-      previous = p;
     }
+    if (t == n + lag) break; // the end tested at the bottom too (strands_raster.comp.glsl says why)
   }
   if (lastChunk) tangents[first + n - 1] = packUnitVector(safeNormalize(previous - beforePrevious, fallback));
 

@@ -9,12 +9,19 @@
 // pixels it touches.
 //
 // A sample's key only ever decreases, so before its atomic a sample reads the key's depth half
-// through the texel view the resolve reads (kBindingVisibilityIn) and skips the atomic when its
-// own depth is already greater. That read is not ordered with the other invocations' atomics, so
-// it may see an older key, never a nearer one than the sample's true key: a stale read only costs
-// an atomic that loses. The depth half is one aligned 32-bit word, so it is never half old, half
-// new. Hair is many layers deep, so most samples lose, and lavapipe, which runs the lanes' atomics
-// one after another, skips most of them.
+// (one 32-bit word a texel, kBindingVisibilityIn) and skips the atomic when its own depth is
+// already greater. That read is not ordered with the other invocations' atomics, so it may see an
+// older key, never a nearer one than the sample's true key: a stale read only costs an atomic that
+// loses. The depth half is one aligned 32-bit word, so it is never half old, half new. Hair is many
+// layers deep, so most samples lose, and lavapipe, which runs the lanes' atomics one after another,
+// skips most of them.
+//
+// Written for how llvmpipe runs a SIMD group of 8 lanes: an `if` only masks lanes, so its body
+// runs whatever the condition; a loop runs until no lane is left in it, and its body at least once.
+// A loop whose lanes leave at different times therefore also tests its end at the bottom of the
+// body: with the test at the top only, the last pass, in which every lane leaves, would run the
+// whole body with no lane active. The atomics of a column's pixels go in one loop per run of
+// pixels, not one per pixel, so that a run whose samples all lose pays for that loop's body once.
 //
 // Differences from the fixed-function path: a segment with a corner behind the eye (w <= 0) is
 // dropped rather than clipped; edges are inclusive (a sample on the edge two triangles share is
@@ -27,9 +34,11 @@
 
 layout(local_size_x = kRasterLocalSize) in;
 layout(constant_id = 8) const uint kSamples = 4; // kSpecSamples: 1, 2, 4 or 8
+const uint kRunPixels = 32u / kSamples; // pixels whose samples fit one 32-bit mask
 
 layout(std430, binding = kBindingVisibility) buffer Visibility { uint64_t visibility[]; };
-layout(binding = kBindingVisibilityIn) uniform usamplerBuffer visibilityRead; // the same keys: x segment, y depth bits
+// The same keys as 32-bit words (R32UI): word 2k + 1 is key k's depth half.
+layout(binding = kBindingVisibilityIn) uniform usamplerBuffer visibilityRead;
 
 layout(push_constant) uniform Push { DrawParams draw; };
 
@@ -87,6 +96,16 @@ float depthAt(Triangle t, vec2 p) {
   return a >= 0.0 && b >= 0.0 && a + b <= 1.0 ? dot(t.z, q) : 2.0;
 }
 
+// Sample s of `pixel`: the nearer of the two triangles' depths there (2 when neither covers it).
+// The position is picked with selects: s may vary by lane, and a constant array indexed at run
+// time would sit in memory, read one lane at a time.
+float sampleDepth(Triangle t0, Triangle t1, uvec2 pixel, uint s) {
+  vec2 offset = samplePosition(0u);
+  for (uint k = 1u; k < kSamples; ++k) offset = k == s ? samplePosition(k) : offset;
+  vec2 p = vec2(pixel) + offset;
+  return min(depthAt(t0, p), depthAt(t1, p));
+}
+
 void rasterize(uint segment) {
   uvec2 particle = segmentParticles(segment);
   vec3 x[2] = vec3[2](particlePosition(particle.x), particlePosition(particle.y));
@@ -121,11 +140,15 @@ void rasterize(uint segment) {
   int vLow = int(clamp(floor(min(q0.y, q1.y) - halfExtent.y), 0.0, extent.y));
   int vHigh = int(clamp(floor(max(q0.y, q1.y) + halfExtent.y), -1.0, extent.y - 1.0));
   uint columns = tileGrid().x;
-  for (int tu = u0 / int(kResolveLocalSize); u0 <= u1 && tu <= u1 / int(kResolveLocalSize); ++tu)
-    for (int tv = vLow / int(kResolveLocalSize); vLow <= vHigh && tv <= vHigh / int(kResolveLocalSize); ++tv) {
+  int tu1 = u1 / int(kResolveLocalSize), tv1 = vHigh / int(kResolveLocalSize);
+  for (int tu = u0 / int(kResolveLocalSize); u0 <= u1 && tu <= tu1; ++tu) {
+    for (int tv = vLow / int(kResolveLocalSize); vLow <= vHigh && tv <= tv1; ++tv) {
       uvec2 tile = yMajor ? uvec2(tv, tu) : uvec2(tu, tv);
       atomicOr(tiles.data[tile.y * columns + tile.x], 1u); // many segments mark a tile
+      if (tv == tv1) break;
     }
+    if (tu == tu1) break;
+  }
   uint64_t id = uint64_t(segment);
   for (int u = u0; u <= u1; ++u) {
     float a = clamp(float(u) - halfExtent.x, lineMin, lineMax);
@@ -133,33 +156,43 @@ void rasterize(uint segment) {
     float va = q0.y + (a - q0.x) * slope, vb = q0.y + (b - q0.x) * slope;
     int v0 = int(clamp(floor(min(va, vb) - halfExtent.y), 0.0, extent.y));
     int v1 = int(clamp(floor(max(va, vb) + halfExtent.y), -1.0, extent.y - 1.0));
-    for (int v = v0; v <= v1; ++v) {
-      uvec2 pixel = yMajor ? uvec2(v, u) : uvec2(u, v);
-      uint base = (pixel.y * draw.width + pixel.x) * kSamples;
-      float depth[kSamples];
-      uint nearer = 0u; // the samples the segment covers, nearer than their keys' depth when read
-      for (uint s = 0u; s < kSamples; ++s) {
-        vec2 p = vec2(pixel) + samplePosition(s);
-        depth[s] = min(depthAt(triangle0, p), depthAt(triangle1, p));
-        bool covered = depth[s] >= 0.0 && depth[s] <= 1.0;
-        if (covered && floatBitsToUint(depth[s]) <= texelFetch(visibilityRead, int(base + s)).y) nearer |= 1u << s;
+    // The column's span in runs of up to kRunPixels pixels: the covered samples nearer than their
+    // keys (read first) collect in one mask, and the atomics run for the whole run at once.
+    for (int run = v0; run <= v1; run += int(kRunPixels)) {
+      int last = min(run + int(kRunPixels) - 1, v1);
+      uint pending = 0u; // bit (v - run) * kSamples + s: pixel v's sample s needs an atomic
+      for (int v = run; v <= last; ++v) {
+        uvec2 pixel = yMajor ? uvec2(v, u) : uvec2(u, v);
+        uint base = (pixel.y * draw.width + pixel.x) * kSamples;
+        for (uint s = 0u; s < kSamples; ++s) {
+          float depth = sampleDepth(triangle0, triangle1, pixel, s);
+          bool covered = depth >= 0.0 && depth <= 1.0;
+          uint keyDepth = texelFetch(visibilityRead, int(2u * (base + s) + 1u)).x; // one channel: one gather
+          if (covered && floatBitsToUint(depth) <= keyDepth) pending |= 1u << (uint(v - run) * kSamples + s);
+        }
+        if (v == last) break;
       }
-      // A loop, not a branch per sample: lavapipe runs an atomic's lane loop even when no lane is
-      // active, and a loop only as often as its busiest lane needs. The sample's depth is picked
-      // with selects: an array indexed at run time lives in memory, one lane at a time.
-      while (nearer != 0u) {
-        uint s = findLSB(nearer);
-        nearer &= nearer - 1u;
-        float sampleDepth = depth[0];
-        for (uint k = 1u; k < kSamples; ++k) sampleDepth = k == s ? depth[k] : sampleDepth;
-        atomicMin(visibility[base + s], (uint64_t(floatBitsToUint(sampleDepth)) << 32) | id);
+      while (pending != 0u) { // the depth is computed again: cheaper than keeping it per sample
+        uint bit = findLSB(pending);
+        pending &= pending - 1u;
+        uint s = bit % kSamples;
+        int v = run + int(bit / kSamples);
+        uvec2 pixel = yMajor ? uvec2(v, u) : uvec2(u, v);
+        float depth = sampleDepth(triangle0, triangle1, pixel, s);
+        atomicMin(visibility[(pixel.y * draw.width + pixel.x) * kSamples + s],
+                  (uint64_t(floatBitsToUint(depth)) << 32) | id);
+        if (pending == 0u) break;
       }
+      if (last == v1) break;
     }
+    if (u == u1) break;
   }
 }
 
 void main() {
   for (uint segment = gl_GlobalInvocationID.x; segment < draw.segmentCount;
-       segment += gl_NumWorkGroups.x * kRasterLocalSize)
+       segment += gl_NumWorkGroups.x * kRasterLocalSize) {
     rasterize(segment);
+    if (segment + gl_NumWorkGroups.x * kRasterLocalSize >= draw.segmentCount) break;
+  }
 }

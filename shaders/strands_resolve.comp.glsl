@@ -85,7 +85,8 @@ void resolveTile(uint tile) {
   }
   if (strands == 0u) return;
   // Each distinct segment is shaded once and weighted by the samples that show it. Lavapipe runs
-  // both sides of a branch for all its lanes, but a loop only as often as its busiest lane needs.
+  // both sides of a branch for all its lanes, but a loop only as often as its busiest lane needs,
+  // when its end is tested at the bottom too (strands_raster.comp.glsl says why).
   while (strands != 0u) {
     uint first = findLSB(strands), segment = key[0];
     for (uint s = 1u; s < kSamples; ++s) segment = s == first ? key[s] : segment;
@@ -93,12 +94,17 @@ void resolveTile(uint tile) {
     for (uint s = 0u; s < kSamples; ++s) same |= key[s] == segment ? 1u << s : 0u;
     strands &= ~same;
     sum += float(bitCount(same)) * shadeSegment(segment, vec2(pixel) + 0.5);
+    if (strands == 0u) break;
   }
   imageStore(resolved, pixel, vec4(sum / float(kSamples), 1.0));
 }
 
-// One workgroup per tile the raster pass marked (strands_list.comp.glsl listed them).
+// One workgroup per tile the raster pass marked (strands_list.comp.glsl listed them); the end is
+// tested at the bottom too, or a last pass with no lane active would run a whole tile's work.
 void main() {
   uint count = tileCount();
-  for (uint k = gl_WorkGroupID.x; k < tiles.header.listed; k += gl_NumWorkGroups.x) resolveTile(tiles.data[count + k]);
+  for (uint k = gl_WorkGroupID.x; k < tiles.header.listed; k += gl_NumWorkGroups.x) {
+    resolveTile(tiles.data[count + k]);
+    if (k + gl_NumWorkGroups.x >= tiles.header.listed) break;
+  }
 }

@@ -204,6 +204,7 @@ StrandRenderer createRenderer(const vk::Context& context, const FramePlan& plan,
     renderer.texelViews[2] = vk::createTexelView(context, renderer.attributes, VK_FORMAT_R32G32_UINT);
     renderer.texelViews[3] = vk::createTexelView(context, renderer.indices, VK_FORMAT_R32G32_UINT);
     renderer.texelViews[4] = vk::createTexelView(context, renderer.visibility, VK_FORMAT_R32G32_UINT);
+    renderer.texelViews[5] = vk::createTexelView(context, renderer.visibility, VK_FORMAT_R32_UINT);
   }
   createPipelines(context, plan, renderer);
   return renderer;
@@ -397,7 +398,7 @@ void rasterizeStrands(VkCommandBuffer cmd, const vk::Context& context, const Str
   std::vector<VkWriteDescriptorSet> writes = strandTexelWrites(renderer);
   writes.push_back(vk::storageBufferWrite(gpu::kBindingVisibility, &keys));
   writes.push_back(vk::storageBufferWrite(gpu::kBindingTiles, &tiles));
-  writes.push_back(vk::uniformTexelBufferWrite(gpu::kBindingVisibilityIn, &renderer.texelViews[4])); // the keys' depths, read
+  writes.push_back(vk::uniformTexelBufferWrite(gpu::kBindingVisibilityIn, &renderer.texelViews[5])); // keys' words
   context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.computeLayout, 0, uint32_t(writes.size()),
                                writes.data());
   vkCmdPushConstants(cmd, renderer.computeLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(draw), &draw);

@@ -38,8 +38,9 @@ struct StrandRenderer {
   vk::Buffer visibility; // a 64-bit key per sample, cleared every frame
   vk::Buffer tiles;      // the tiles the raster pass marks (shared.h TilesHeader), cleared every frame
   // Texel views the compute rasterizer reads through: positions, tangents, attributes, segment
-  // indices, visibility.
-  VkBufferView texelViews[5] = {};
+  // indices, the visibility keys (RG32UI, for the resolve) and their 32-bit words (R32UI, for the
+  // raster pass's depth reads: one channel is one gather on llvmpipe).
+  VkBufferView texelViews[6] = {};
   vk::Buffer meshPositions;
   vk::Buffer meshNormals;
   vk::Buffer meshIndices;

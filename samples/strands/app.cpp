@@ -139,9 +139,9 @@ bool fitsDevice(const vk::Context& context, const hair::FramePlan& plan, std::st
   // The simulation and the compute rasterizer read through texel views.
   uint64_t texels = context.properties.limits.maxTexelBufferElements;
   bool compute = plan.drawStrands && plan.expansion == hair::Expansion::Compute;
-  if (compute && plan.bufferBytes("visibility") / 8 > texels) {
-    error = "the scene's visibility buffer has " + std::to_string(plan.bufferBytes("visibility") / 8) +
-            " samples, more than the device's largest texel buffer (" + std::to_string(texels) + " elements)";
+  if (compute && plan.bufferBytes("visibility") / 4 > texels) { // the raster pass reads it a 32-bit word a texel
+    error = "the scene's visibility buffer has " + std::to_string(plan.bufferBytes("visibility") / 4) +
+            " 32-bit words, more than the device's largest texel buffer (" + std::to_string(texels) + " elements)";
     return false;
   }
   if ((plan.simulate || compute) && plan.particleCount > texels) {
