@@ -169,4 +169,15 @@ TEST(Render, ComputeRasterizerMatchesTheGeometryShaderWithoutMsaa) {
   expectComputeMatchesGeometry(scene, {2.0, 0.02}, "one_sample");
 }
 
+// Strands twenty times wider than the default scene's, about 14 pixels at the root here, so that
+// a column's span is longer than the raster pass's runs of 32 / samples pixels (8 at 4x; lavapipe
+// offers 1 and 4 samples). Measured: mean 0.34 levels, 0.08% over 32.
+TEST(Render, ComputeRasterizerMatchesTheGeometryShaderWithWideStrands) {
+  hair::Scene scene = hair::defaultScene();
+  scene.strands.count = 1500;
+  scene.material.rootWidthMeters *= 20.0;
+  scene.material.tipWidthMeters *= 20.0;
+  expectComputeMatchesGeometry(scene, {1.0, 0.005}, "wide_strands");
+}
+
 } // namespace
