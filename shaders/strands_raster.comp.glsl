@@ -96,9 +96,6 @@ float depthAt(Triangle t, vec2 p) {
   return a >= 0.0 && b >= 0.0 && a + b <= 1.0 ? dot(t.z, q) : 2.0;
 }
 
-// Where sample s of `pixel` keeps its key (shared.h kBindingVisibility: row-major pixels).
-uint keyIndex(uvec2 pixel, uint s) { return (pixel.y * draw.width + pixel.x) * kSamples + s; }
-
 // Sample s of `pixel`: the nearer of the two triangles' depths there (2 when neither covers it).
 // The position is picked with selects: s may vary by lane, and a constant array indexed at run
 // time would sit in memory, read one lane at a time.
@@ -169,7 +166,8 @@ void rasterize(uint segment) {
         for (uint s = 0u; s < kSamples; ++s) {
           float depth = sampleDepth(triangle0, triangle1, pixel, s);
           bool covered = depth >= 0.0 && depth <= 1.0;
-          uint keyDepth = texelFetch(visibilityRead, int(2u * keyIndex(pixel, s) + 1u)).x; // one channel, one gather
+          // The key's depth half: one channel, so one gather.
+          uint keyDepth = texelFetch(visibilityRead, int(2u * keyIndex(pixel, s, kSamples) + 1u)).x;
           if (covered && floatBitsToUint(depth) <= keyDepth) pending |= 1u << (uint(v - run) * kSamples + s);
         }
         if (v == last) break;
@@ -181,7 +179,7 @@ void rasterize(uint segment) {
         int v = run + int(bit / kSamples);
         uvec2 pixel = yMajor ? uvec2(v, u) : uvec2(u, v);
         float depth = sampleDepth(triangle0, triangle1, pixel, s);
-        atomicMin(visibility[keyIndex(pixel, s)], (uint64_t(floatBitsToUint(depth)) << 32) | id);
+        atomicMin(visibility[keyIndex(pixel, s, kSamples)], (uint64_t(floatBitsToUint(depth)) << 32) | id);
         if (pending == 0u) break;
       }
       if (last == v1) break;

@@ -69,7 +69,6 @@ void resolveTile(uint tile) {
   uvec2 grid = tileGrid();
   ivec2 pixel = ivec2(uvec2(tile % grid.x, tile / grid.x) * kResolveLocalSize + gl_LocalInvocationID.xy);
   if (pixel.x >= int(draw.width) || pixel.y >= int(draw.height)) return;
-  uint base = (uint(pixel.y) * draw.width + uint(pixel.x)) * kSamples;
   // Each sample's segment, or all ones where the head is nearer; the head's samples are summed as
   // they are read. The arrays are indexed by constants once the sample loops unroll, and picked
   // from with selects: lavapipe keeps an array indexed at run time in memory, one lane at a time.
@@ -77,7 +76,8 @@ void resolveTile(uint tile) {
   uint strands = 0u; // the samples a strand shows
   vec3 sum = vec3(0.0);
   for (uint s = 0u; s < kSamples; ++s) {
-    uvec2 texel = texelFetch(visibility, int(base + s)).xy; // all ones (no strand) has NaN depth: fails the test
+    // All ones (no strand) has a NaN depth, which fails the test.
+    uvec2 texel = texelFetch(visibility, int(keyIndex(uvec2(pixel), s, kSamples))).xy;
     bool strand = uintBitsToFloat(texel.y) < headSampleDepth(pixel, int(s));
     key[s] = strand ? texel.x : 0xFFFFFFFFu;
     strands |= strand ? 1u << s : 0u;
