@@ -163,6 +163,7 @@ void substepsInTurn(Strand strand, uint first, uint count, uint from, inout vec2
       resetToRestPose(first, count, head);
       motion = vec2(0.0);
     }
+    if (s + 1u >= frame.substeps) break;
   }
 }
 
@@ -187,6 +188,7 @@ void main() {
       for (uint i = 0; i < count; ++i) {
         x[i].w = texelFetch(positionsIn, int(first + i)).w; // the sweep wrote xyz only
         restLength[i] = texelFetch(restLengths, int(first + i)).x;
+        if (i + 1u >= count) break;
       }
       resetToRestPose(first, count, headTransforms[reset]);
       teleported = byTeleport;
@@ -200,15 +202,20 @@ void main() {
       x[i] = texelFetch(positionsIn, int(first + i));
       v[i] = texelFetch(velocitiesIn, int(first + i)).xyz;
       restLength[i] = texelFetch(restLengths, int(first + i)).x;
+      if (i + 1u >= count) break;
     }
     if (kBending)
-      for (uint i = 2; i < count; ++i) bendRest[i] = distance(restPose[first + i].xyz, restPose[first + i - 2].xyz);
+      for (uint i = 2; i < count; ++i) {
+        bendRest[i] = distance(restPose[first + i].xyz, restPose[first + i - 2].xyz);
+        if (i + 1u >= count) break;
+      }
   }
   if (inTurn) {
     substepsInTurn(strand, first, count, inTurnFrom, motion, teleported, nonFinite);
     for (uint i = 0; i < count; ++i) {
       positions[first + i].xyz = x[i].xyz;
       velocities[first + i].xyz = v[i];
+      if (i + 1u >= count) break;
     }
     writeTangents(first, count, rootDirection);
   }

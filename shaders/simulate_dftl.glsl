@@ -58,6 +58,7 @@ vec2 dftlStep(uint count, vec3 root, vec3 direction, out bool finite) {
     direction = safeNormalize(q - leader, direction);
     leaderOld = old;
     leader = q;
+    if (i + 1u >= count) break;
   }
   if (count >= 2) { // d_{n+1} = 0
     v[count - 1] = leaderVelocity(leader, leaderOld);

@@ -5,6 +5,7 @@ void resetToRestPose(uint first, uint count, mat4 head) {
   for (uint i = 0; i < count; ++i) {
     x[i].xyz = (head * vec4(restPose[first + i].xyz, 1.0)).xyz;
     v[i] = vec3(0.0);
+    if (i + 1u >= count) break;
   }
 }
 
@@ -18,6 +19,7 @@ void writeTangents(uint first, uint count, vec3 fallback) {
     fallback = tangent;
     previousPosition = current;
     current = next;
+    if (i + 1u >= count) break;
   }
 }
 
@@ -38,6 +40,7 @@ void writeStats(uint strandIndex, uint first, uint count, vec2 motion, bool nonF
     result.maxPenetration = max(result.maxPenetration, depth);
     result.penetrating += depth > 1e-4 * spheres[0][0].w ? 1 : 0;
 #endif
+    if (i + 1u >= count) break;
   }
   result.kinetic = motion.x;
   result.maxSpeed = motion.y;

@@ -42,11 +42,15 @@ void gaussSeidelPass(uint count) {
       x[i - 2].xyz = c.xyz - c.w * db * normal;
       x[i].xyz = b.xyz + b.w * db * normal;
     }
+    if (i + 1u >= count) break;
   }
 }
 
 void jacobiPass(uint count) {
-  for (uint i = 0; i < count; ++i) scratch[i] = vec4(0.0);
+  for (uint i = 0; i < count; ++i) {
+    scratch[i] = vec4(0.0);
+    if (i + 1u >= count) break;
+  }
   for (uint i = 1; i < count; ++i) {
     vec4 a = x[i - 1], b = x[i];
     vec3 normal;
@@ -60,9 +64,12 @@ void jacobiPass(uint count) {
       scratch[i - 2] += vec4(-c.w * db * normal, 1.0);
       scratch[i] += vec4(b.w * db * normal, 1.0);
     }
+    if (i + 1u >= count) break;
   }
-  for (uint i = 0; i < count; ++i)
+  for (uint i = 0; i < count; ++i) {
     if (scratch[i].w > 0.0) x[i].xyz += frame.relaxation * scratch[i].xyz / scratch[i].w;
+    if (i + 1u >= count) break;
+  }
 }
 
 // Returns what dftlStep returns.
@@ -81,12 +88,17 @@ vec2 pbdStep(uint count, vec3 root, out bool finite) {
 #endif
     x[i].xyz = predicted;
     if (kKeepLambdas) scratch[i] = vec4(0.0);
+    if (i + 1u >= count) break;
   }
   for (uint iteration = 0; iteration < kIterations; ++iteration) {
     if (kSolver == kSolverPbdJacobi) jacobiPass(count);
     else gaussSeidelPass(count);
     x[0].xyz = root; // a pinned root has w = 0; keep it exact
-    for (uint i = 1; i < count; ++i) x[i].xyz = pushOutOfSpheres(x[i].xyz);
+    for (uint i = 1; i < count; ++i) {
+      x[i].xyz = pushOutOfSpheres(x[i].xyz);
+      if (i + 1u >= count) break;
+    }
+    if (iteration + 1u >= kIterations) break;
   }
   vec2 motion = vec2(0.0);
   v[0] = (root - start[0]) / dt;
@@ -96,6 +108,7 @@ vec2 pbdStep(uint count, vec3 root, out bool finite) {
     v[i] = frame.velocityDecay * realized;
     finite = finite && isFinite(x[i].xyz) && isFinite(v[i]);
     motion = vec2(motion.x + 0.5 * dot(realized, realized), max(motion.y, length(realized)));
+    if (i + 1u >= count) break;
   }
   return motion;
 }
