@@ -63,7 +63,7 @@ vec4 x[kArraySize];           // xyz position, w inverse mass (0 = pinned)
 vec3 v[kArraySize];           // stored velocity
 float restLength[kArraySize]; // of the segment ending at each particle
 vec3 start[kArraySize];       // PBD and XPBD: positions before the substep
-vec4 scratch[kArraySize];     // XPBD multipliers (x stretch, y bend) or Jacobi sums (xyz, w count)
+vec4 scratch[kArraySize];     // XPBD: the multipliers over the iterations (x stretch, y bend)
 float bendRest[kArraySize];   // bending on: rest distance to the particle two back
 
 #include "safe_math.glsl"

@@ -24,52 +24,72 @@ float constraintStep(vec3 pa, vec3 pb, float wa, float wb, float rest, float com
 
 const bool kKeepLambdas = kSolver == kSolverXpbd && kIterations > 1; // else each starts at 0
 
-void gaussSeidelPass(uint count) {
-  for (uint i = 1; i < count; ++i) {
-    vec4 a = x[i - 1], b = x[i];
-    vec3 normal;
-    float lambda = kKeepLambdas ? scratch[i].x : 0.0;
-    float dl = constraintStep(a.xyz, b.xyz, a.w, b.w, restLength[i], frame.stretchCompliance, lambda, normal);
-    if (kKeepLambdas) scratch[i].x = lambda;
-    x[i - 1].xyz = a.xyz - a.w * dl * normal;
-    x[i].xyz = b.xyz + b.w * dl * normal;
-    if (kBending && i >= 2) {
-      vec4 c = x[i - 2];
-      b = x[i];
-      float bendLambda = kKeepLambdas ? scratch[i].y : 0.0;
-      float db = constraintStep(c.xyz, b.xyz, c.w, b.w, bendRest[i], frame.bendCompliance, bendLambda, normal);
-      if (kKeepLambdas) scratch[i].y = bendLambda;
-      x[i - 2].xyz = c.xyz - c.w * db * normal;
-      x[i].xyz = b.xyz + b.w * db * normal;
-    }
-    if (i + 1u >= count) break;
-  }
+// Both passes sweep the strand once with a window of three particles in variables: particle i,
+// and the two before it as far as the pass has moved them (or, for Jacobi, as it found them, with
+// their corrections so far). A particle no later constraint of the pass touches (two back with
+// bending, else one) is pushed out of the spheres and written back, so the strand's array, which
+// llvmpipe reads and writes one lane at a time, is read and written once a particle. The
+// arithmetic is the same, in the same order, as projecting every constraint and then every sphere.
+
+// Writes particle j back at the end of its pass, pushed out of the spheres (the PBD solvers'
+// inequality constraints). The root is set after the pass instead.
+void settle(uint j, vec3 p) {
+  if (j > 0u) x[j].xyz = pushOutOfSpheres(p);
 }
 
-void jacobiPass(uint count) {
-  for (uint i = 0; i < count; ++i) {
-    scratch[i] = vec4(0.0);
+void gaussSeidelPass(uint count) {
+  vec4 c = x[0], a = x[0]; // particles i - 2 and i - 1
+  for (uint i = 1; i < count; ++i) {
+    vec4 b = x[i];
+    vec3 normal;
+    vec4 lambdas = kKeepLambdas ? scratch[i] : vec4(0.0);
+    float dl = constraintStep(a.xyz, b.xyz, a.w, b.w, restLength[i], frame.stretchCompliance, lambdas.x, normal);
+    a.xyz = a.xyz - a.w * dl * normal;
+    b.xyz = b.xyz + b.w * dl * normal;
+    if (kBending && i >= 2) {
+      float db = constraintStep(c.xyz, b.xyz, c.w, b.w, bendRest[i], frame.bendCompliance, lambdas.y, normal);
+      c.xyz = c.xyz - c.w * db * normal;
+      b.xyz = b.xyz + b.w * db * normal;
+    }
+    if (kKeepLambdas) scratch[i] = lambdas;
+    if (!kBending) settle(i - 1, a.xyz);
+    else if (i >= 2) settle(i - 2, c.xyz);
+    c = a;
+    a = b;
     if (i + 1u >= count) break;
   }
+  if (kBending && count >= 2) settle(count - 2, c.xyz);
+  settle(count - 1, a.xyz);
+}
+
+// A particle's position after a Jacobi pass: the relaxed average of its corrections.
+vec3 relaxed(vec4 p, vec4 sum) { return sum.w > 0.0 ? p.xyz + frame.relaxation * sum.xyz / sum.w : p.xyz; }
+
+void jacobiPass(uint count) {
+  vec4 c = x[0], a = x[0];                     // particles i - 2 and i - 1
+  vec4 sumC = vec4(0.0), sumA = vec4(0.0);     // their corrections (xyz) and how many (w)
   for (uint i = 1; i < count; ++i) {
-    vec4 a = x[i - 1], b = x[i];
+    vec4 b = x[i], sumB = vec4(0.0);
     vec3 normal;
     float lambda = 0.0;
     float dl = constraintStep(a.xyz, b.xyz, a.w, b.w, restLength[i], frame.stretchCompliance, lambda, normal);
-    scratch[i - 1] += vec4(-a.w * dl * normal, 1.0);
-    scratch[i] += vec4(b.w * dl * normal, 1.0);
+    sumA += vec4(-a.w * dl * normal, 1.0);
+    sumB += vec4(b.w * dl * normal, 1.0);
     if (kBending && i >= 2) {
-      vec4 c = x[i - 2];
       float db = constraintStep(c.xyz, b.xyz, c.w, b.w, bendRest[i], frame.bendCompliance, lambda, normal);
-      scratch[i - 2] += vec4(-c.w * db * normal, 1.0);
-      scratch[i] += vec4(b.w * db * normal, 1.0);
+      sumC += vec4(-c.w * db * normal, 1.0);
+      sumB += vec4(b.w * db * normal, 1.0);
     }
+    if (!kBending) settle(i - 1, relaxed(a, sumA));
+    else if (i >= 2) settle(i - 2, relaxed(c, sumC));
+    c = a;
+    sumC = sumA;
+    a = b;
+    sumA = sumB;
     if (i + 1u >= count) break;
   }
-  for (uint i = 0; i < count; ++i) {
-    if (scratch[i].w > 0.0) x[i].xyz += frame.relaxation * scratch[i].xyz / scratch[i].w;
-    if (i + 1u >= count) break;
-  }
+  if (kBending && count >= 2) settle(count - 2, relaxed(c, sumC));
+  settle(count - 1, relaxed(a, sumA));
 }
 
 // Returns what dftlStep returns.
@@ -94,10 +114,6 @@ vec2 pbdStep(uint count, vec3 root, out bool finite) {
     if (kSolver == kSolverPbdJacobi) jacobiPass(count);
     else gaussSeidelPass(count);
     x[0].xyz = root; // a pinned root has w = 0; keep it exact
-    for (uint i = 1; i < count; ++i) {
-      x[i].xyz = pushOutOfSpheres(x[i].xyz);
-      if (i + 1u >= count) break;
-    }
     if (iteration + 1u >= kIterations) break;
   }
   vec2 motion = vec2(0.0);
