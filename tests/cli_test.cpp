@@ -6,6 +6,7 @@
 
 #include "vk/image_file.h"
 
+#include <algorithm>
 #include <fstream>
 #include <map>
 #include <regex>
@@ -167,6 +168,20 @@ using namespace test;
 // `strands study --quick` (the CI grid): every output is there and the numbers behave: the
 // pendulum's error shrinks with substeps for every solver family, nothing is NaN, and the plots
 // are real PNGs of the plot size.
+// The fields of one line of RFC 4180 CSV (no line breaks inside fields).
+std::vector<std::string> splitCsvLine(const std::string& line) {
+  std::vector<std::string> fields(1);
+  bool quoted = false;
+  for (size_t i = 0; i < line.size(); ++i) {
+    char c = line[i];
+    if (quoted && c == '"' && i + 1 < line.size() && line[i + 1] == '"') fields.back() += line[++i];
+    else if (c == '"') quoted = !quoted;
+    else if (c == ',' && !quoted) fields.emplace_back();
+    else fields.back() += c;
+  }
+  return fields;
+}
+
 TEST(Study, QuickGridWritesConsistentReports) {
   std::string dir = std::string(STRANDS_TEST_OUTPUT_DIR) + "/study";
   CommandResult result = runStrands("study --quick --validate --out '" + dir + "'");
@@ -187,11 +202,19 @@ TEST(Study, QuickGridWritesConsistentReports) {
     EXPECT_LT(errors.at(16), 0.5 * errors.at(4)) << family;
     EXPECT_LT(errors.at(4), 0.5 * errors.at(1)) << family;
   }
+  // A header and a row per run, each with the header's fields (RFC 4180 quoting: the iterations
+  // family's name holds a comma), the family's field as the JSON has it.
   std::ifstream csv(dir + "/study.csv");
-  size_t lines = 0;
+  std::vector<std::vector<std::string>> rows;
   for (std::string line; std::getline(csv, line);)
-    ++lines;
-  EXPECT_EQ(lines, 106u); // a header and a row per run
+    rows.push_back(splitCsvLine(line));
+  ASSERT_EQ(rows.size(), 106u);
+  size_t familyColumn = std::find(rows[0].begin(), rows[0].end(), "family") - rows[0].begin();
+  ASSERT_LT(familyColumn, rows[0].size());
+  for (size_t i = 1; i < rows.size(); ++i) {
+    ASSERT_EQ(rows[i].size(), rows[0].size()) << "row " << i;
+    EXPECT_EQ(rows[i][familyColumn], study["runs"][i - 1]["family"].get<std::string>()) << "row " << i;
+  }
   for (const char* plot : {"pendulum_gpu_ms.png", "chain_drop_projections.png", "driven_root_gpu_ms.png"}) {
     vk::Rgba8Image image;
     std::string error;

@@ -261,17 +261,30 @@ nlohmann::json resultJson(const StudyResult& r) {
           {"nan_count", r.nonFinite}, {"max_speed_m_s", number(r.maxSpeed)}};
 }
 
+// A CSV field as RFC 4180 writes it: quoted, with its quotes doubled, when it holds a comma, a
+// quote or a line break (a family such as "pbd gauss-seidel, iterations").
+std::string csvField(const std::string& text) {
+  if (text.find_first_of(",\"\r\n") == std::string::npos) return text;
+  std::string quoted = "\"";
+  for (char c : text) quoted += c == '"' ? std::string("\"\"") : std::string(1, c);
+  return quoted + "\"";
+}
+
 std::string csvOf(const std::vector<StudyResult>& results) {
   nlohmann::json first = resultJson(results.front());
   std::string csv;
-  for (auto it = first.begin(); it != first.end(); ++it) csv += (it == first.begin() ? "" : ",") + it.key();
-  csv += "\n";
+  for (auto it = first.begin(); it != first.end(); ++it) {
+    if (it != first.begin()) csv += ',';
+    csv += csvField(it.key());
+  }
+  csv += '\n';
   for (const StudyResult& r : results) {
     nlohmann::json row = resultJson(r);
-    bool start = true;
-    for (auto it = row.begin(); it != row.end(); ++it, start = false)
-      csv += (start ? "" : ",") + (it->is_string() ? it->get<std::string>() : it->dump());
-    csv += "\n";
+    for (auto it = row.begin(); it != row.end(); ++it) {
+      if (it != row.begin()) csv += ',';
+      csv += csvField(it->is_string() ? it->get<std::string>() : it->dump());
+    }
+    csv += '\n';
   }
   return csv;
 }
