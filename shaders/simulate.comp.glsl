@@ -62,7 +62,7 @@ const uint kArraySize = kMaxParticles > 64u ? kMaxParticles : 64u;
 vec4 x[kArraySize];           // xyz position, w inverse mass (0 = pinned)
 vec3 v[kArraySize];           // stored velocity
 float restLength[kArraySize]; // of the segment ending at each particle
-vec3 start[kArraySize];       // PBD and XPBD: positions before the substep
+vec3 start[kArraySize];       // PBD and XPBD with more than one iteration: positions before the substep
 vec4 scratch[kArraySize];     // XPBD: the multipliers over the iterations (x stretch, y bend)
 float bendRest[kArraySize];   // bending on: rest distance to the particle two back
 

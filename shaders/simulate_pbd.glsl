@@ -24,107 +24,123 @@ float constraintStep(vec3 pa, vec3 pb, float wa, float wb, float rest, float com
 
 const bool kKeepLambdas = kSolver == kSolverXpbd && kIterations > 1; // else each starts at 0
 
-// Both passes sweep the strand once with a window of three particles in variables: particle i,
-// and the two before it as far as the pass has moved them (or, for Jacobi, as it found them, with
-// their corrections so far). A particle no later constraint of the pass touches (two back with
-// bending, else one) is pushed out of the spheres and written back, so the strand's array, which
-// llvmpipe reads and writes one lane at a time, is read and written once a particle. The
-// arithmetic is the same, in the same order, as projecting every constraint and then every sphere.
+// Each iteration's pass sweeps the strand once with a window of three particles in variables:
+// particle i, and the two before it as far as the pass has moved them (or, for Jacobi, as it
+// found them, with their corrections so far). A particle no later constraint of the pass touches
+// (two back with bending, else one) is pushed out of the spheres and written back. The first pass
+// also predicts each particle as it takes it in, and the last sets its velocity as it writes it
+// back, so the strand's arrays, which llvmpipe reads and writes one lane at a time, see each
+// particle once a pass. The arithmetic is the same, in the same order, as predicting every
+// particle, then projecting every constraint and pushing out every particle in each iteration,
+// then setting every velocity.
 
-// Writes particle j back at the end of its pass, pushed out of the spheres (the PBD solvers'
-// inequality constraints). The root is set after the pass instead.
-void settle(uint j, vec3 p) {
-  if (j > 0u) x[j].xyz = pushOutOfSpheres(p);
-}
+struct Held {
+  vec4 x;     // position as the pass has moved it (Jacobi: as it found it); w inverse mass
+  vec4 sum;   // Jacobi: the corrections so far (xyz) and how many (w)
+  vec3 start; // the last pass: where it was before the substep
+};
 
-void gaussSeidelPass(uint count) {
-  vec4 c = x[0], a = x[0]; // particles i - 2 and i - 1
-  for (uint i = 1; i < count; ++i) {
-    vec4 b = x[i];
-    vec3 normal;
-    vec4 lambdas = kKeepLambdas ? scratch[i] : vec4(0.0);
-    float dl = constraintStep(a.xyz, b.xyz, a.w, b.w, restLength[i], frame.stretchCompliance, lambdas.x, normal);
-    a.xyz = a.xyz - a.w * dl * normal;
-    b.xyz = b.xyz + b.w * dl * normal;
-    if (kBending && i >= 2) {
-      float db = constraintStep(c.xyz, b.xyz, c.w, b.w, bendRest[i], frame.bendCompliance, lambdas.y, normal);
-      c.xyz = c.xyz - c.w * db * normal;
-      b.xyz = b.xyz + b.w * db * normal;
-    }
-    if (kKeepLambdas) scratch[i] = lambdas;
-    if (!kBending) settle(i - 1, a.xyz);
-    else if (i >= 2) settle(i - 2, c.xyz);
-    c = a;
-    a = b;
-    if (i + 1u >= count) break;
+// Takes particle i into the window; the first pass predicts it (under gravity, held by the swept
+// guard), keeping its position before the substep in start[], or, when it is the last pass too,
+// in the window.
+Held holdParticle(uint i, bool first, bool last) {
+  Held h;
+  h.x = x[i];
+  h.sum = vec4(0.0);
+  h.start = h.x.xyz;
+  if (first) {
+    vec3 old = h.x.xyz;
+    float dt = frame.gravityDt.w;
+    vec3 predicted = h.x.w > 0.0 ? old + dt * v[i] + dt * dt * frame.gravityDt.xyz : old;
+#ifdef COLLIDERS
+    for (uint c = 0; c < kColliderCount; ++c)
+      predicted = sweptSphere(old, predicted, spheres[0][c].xyz, spheres[0][c].w);
+#endif
+    h.x.xyz = predicted;
+    if (!last) start[i] = old;
+  } else if (last) {
+    h.start = start[i];
   }
-  if (kBending && count >= 2) settle(count - 2, c.xyz);
-  settle(count - 1, a.xyz);
+  return h;
 }
 
 // A particle's position after a Jacobi pass: the relaxed average of its corrections.
 vec3 relaxed(vec4 p, vec4 sum) { return sum.w > 0.0 ? p.xyz + frame.relaxation * sum.xyz / sum.w : p.xyz; }
 
-void jacobiPass(uint count) {
-  vec4 c = x[0], a = x[0];                     // particles i - 2 and i - 1
-  vec4 sumC = vec4(0.0), sumA = vec4(0.0);     // their corrections (xyz) and how many (w)
-  for (uint i = 1; i < count; ++i) {
-    vec4 b = x[i], sumB = vec4(0.0);
-    vec3 normal;
-    float lambda = 0.0;
-    float dl = constraintStep(a.xyz, b.xyz, a.w, b.w, restLength[i], frame.stretchCompliance, lambda, normal);
-    sumA += vec4(-a.w * dl * normal, 1.0);
-    sumB += vec4(b.w * dl * normal, 1.0);
-    if (kBending && i >= 2) {
-      float db = constraintStep(c.xyz, b.xyz, c.w, b.w, bendRest[i], frame.bendCompliance, lambda, normal);
-      sumC += vec4(-c.w * db * normal, 1.0);
-      sumB += vec4(b.w * db * normal, 1.0);
-    }
-    if (!kBending) settle(i - 1, relaxed(a, sumA));
-    else if (i >= 2) settle(i - 2, relaxed(c, sumC));
-    c = a;
-    sumC = sumA;
-    a = b;
-    sumA = sumB;
-    if (i + 1u >= count) break;
+// Writes particle j back at the end of its pass, pushed out of the spheres (the PBD solvers'
+// inequality constraints); the last pass sets its velocity from its realized motion and adds it
+// to `motion` (as dftlStep returns it). The root is not written: it stays where the substep put it.
+void settle(uint j, Held h, bool last, inout vec2 motion, inout bool finite) {
+  if (j == 0u) return;
+  vec3 p = pushOutOfSpheres(kSolver == kSolverPbdJacobi ? relaxed(h.x, h.sum) : h.x.xyz);
+  x[j].xyz = p;
+  if (last) {
+    vec3 realized = (p - h.start) / frame.gravityDt.w;
+    v[j] = frame.velocityDecay * realized;
+    finite = finite && isFinite(p) && isFinite(v[j]);
+    motion = vec2(motion.x + 0.5 * dot(realized, realized), max(motion.y, length(realized)));
   }
-  if (kBending && count >= 2) settle(count - 2, relaxed(c, sumC));
-  settle(count - 1, relaxed(a, sumA));
 }
 
-// Returns what dftlStep returns.
+void projectPass(uint count, bool first, bool last, inout vec2 motion, inout bool finite) {
+  Held c, a; // particles i - 2 and i - 1
+  a.x = x[0];
+  a.sum = vec4(0.0);
+  a.start = a.x.xyz;
+  c = a;
+  for (uint i = 1; i < count; ++i) {
+    Held b = holdParticle(i, first, last);
+    vec3 normal;
+    vec4 lambdas = kKeepLambdas && !first ? scratch[i] : vec4(0.0);
+    float dl = constraintStep(a.x.xyz, b.x.xyz, a.x.w, b.x.w, restLength[i], frame.stretchCompliance, lambdas.x,
+                              normal);
+    if (kSolver == kSolverPbdJacobi) {
+      a.sum += vec4(-a.x.w * dl * normal, 1.0);
+      b.sum += vec4(b.x.w * dl * normal, 1.0);
+    } else {
+      a.x.xyz = a.x.xyz - a.x.w * dl * normal;
+      b.x.xyz = b.x.xyz + b.x.w * dl * normal;
+    }
+    if (kBending && i >= 2) {
+      float db = constraintStep(c.x.xyz, b.x.xyz, c.x.w, b.x.w, bendRest[i], frame.bendCompliance, lambdas.y,
+                                normal);
+      if (kSolver == kSolverPbdJacobi) {
+        c.sum += vec4(-c.x.w * db * normal, 1.0);
+        b.sum += vec4(b.x.w * db * normal, 1.0);
+      } else {
+        c.x.xyz = c.x.xyz - c.x.w * db * normal;
+        b.x.xyz = b.x.xyz + b.x.w * db * normal;
+      }
+    }
+    if (kKeepLambdas) scratch[i] = lambdas;
+    if (!kBending) settle(i - 1, a, last, motion, finite);
+    else if (i >= 2) settle(i - 2, c, last, motion, finite);
+    c = a;
+    a = b;
+    if (i + 1u >= count) break;
+  }
+  if (kBending && count >= 2) settle(count - 2, c, last, motion, finite);
+  settle(count - 1, a, last, motion, finite);
+}
+
+// Returns what dftlStep returns. Each kind of pass (first, middle, last) is its own call with
+// constant flags, so that none carries another's memory traffic.
 vec2 pbdStep(uint count, vec3 root, out bool finite) {
-  float dt = frame.gravityDt.w;
-  vec3 gravity = frame.gravityDt.xyz;
-  start[0] = x[0].xyz;
-  x[0].xyz = root;
-  for (uint i = 1; i < count; ++i) {
-    vec3 old = x[i].xyz;
-    start[i] = old;
-    vec3 predicted = x[i].w > 0.0 ? old + dt * v[i] + dt * dt * gravity : old;
-#ifdef COLLIDERS
-    for (uint c = 0; c < kColliderCount; ++c)
-      predicted = sweptSphere(old, predicted, spheres[0][c].xyz, spheres[0][c].w);
-#endif
-    x[i].xyz = predicted;
-    if (kKeepLambdas) scratch[i] = vec4(0.0);
-    if (i + 1u >= count) break;
-  }
-  for (uint iteration = 0; iteration < kIterations; ++iteration) {
-    if (kSolver == kSolverPbdJacobi) jacobiPass(count);
-    else gaussSeidelPass(count);
-    x[0].xyz = root; // a pinned root has w = 0; keep it exact
-    if (iteration + 1u >= kIterations) break;
-  }
+  vec3 rootBefore = x[0].xyz;
+  x[0].xyz = root; // a pinned root has w = 0; the passes never write it
   vec2 motion = vec2(0.0);
-  v[0] = (root - start[0]) / dt;
-  finite = isFinite(v[0]);
-  for (uint i = 1; i < count; ++i) {
-    vec3 realized = (x[i].xyz - start[i]) / dt;
-    v[i] = frame.velocityDecay * realized;
-    finite = finite && isFinite(x[i].xyz) && isFinite(v[i]);
-    motion = vec2(motion.x + 0.5 * dot(realized, realized), max(motion.y, length(realized)));
-    if (i + 1u >= count) break;
+  finite = true;
+  if (kIterations == 1) {
+    projectPass(count, true, true, motion, finite);
+  } else {
+    projectPass(count, true, false, motion, finite);
+    for (uint iteration = 1; iteration + 1 < kIterations; ++iteration) {
+      projectPass(count, false, false, motion, finite);
+      if (iteration + 2 >= kIterations) break;
+    }
+    projectPass(count, false, true, motion, finite);
   }
+  v[0] = (root - rootBefore) / frame.gravityDt.w;
+  finite = finite && isFinite(v[0]);
   return motion;
 }

@@ -26,9 +26,9 @@ struct SolverCase {
 
 const SolverCase kSolverCases[] = {{"dftl", hair::SolverMethod::Dftl, 1, false},
                                    {"ftl", hair::SolverMethod::Ftl, 1, false},
-                                   {"pbd_gauss_seidel", hair::SolverMethod::PbdGaussSeidel, 4, true},
+                                   {"pbd_gauss_seidel", hair::SolverMethod::PbdGaussSeidel, 2, true},
                                    {"pbd_jacobi", hair::SolverMethod::PbdJacobi, 4, false},
-                                   {"pbd_jacobi_bending", hair::SolverMethod::PbdJacobi, 2, true},
+                                   {"pbd_jacobi_bending", hair::SolverMethod::PbdJacobi, 1, true},
                                    {"xpbd", hair::SolverMethod::Xpbd, 3, true}};
 
 TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
