@@ -57,7 +57,9 @@ layout(push_constant) uniform Push { FrameParams frame; };
 
 // The strand this invocation simulates, for the whole frame. At least 64 long: Mesa turns the
 // indexing of shorter arrays into select chains, which took lavapipe 15-50 s to compile per
-// pipeline at 16 particles and ran no faster.
+// pipeline at 16 particles and ran no faster. The loops over it also test their end at the bottom
+// of the body: llvmpipe tests a loop's end after the body, so with a test at the top only, the
+// last pass would run the whole body once more with no lane active (strands_raster.comp.glsl).
 const uint kArraySize = kMaxParticles > 64u ? kMaxParticles : 64u;
 vec4 x[kArraySize];           // xyz position, w inverse mass (0 = pinned)
 vec3 v[kArraySize];           // stored velocity

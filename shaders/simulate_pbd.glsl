@@ -82,6 +82,18 @@ void settle(uint j, Held h, bool last, inout vec2 motion, inout bool finite) {
   }
 }
 
+// Applies a constraint's correction d along `normal` (from p to q) to its two particles:
+// Gauss-Seidel moves them now, Jacobi adds it to their sums.
+void correct(inout Held p, inout Held q, float d, vec3 normal) {
+  if (kSolver == kSolverPbdJacobi) {
+    p.sum += vec4(-p.x.w * d * normal, 1.0);
+    q.sum += vec4(q.x.w * d * normal, 1.0);
+  } else {
+    p.x.xyz = p.x.xyz - p.x.w * d * normal;
+    q.x.xyz = q.x.xyz + q.x.w * d * normal;
+  }
+}
+
 void projectPass(uint count, bool first, bool last, inout vec2 motion, inout bool finite) {
   Held c, a; // particles i - 2 and i - 1
   a.x = x[0];
@@ -94,23 +106,11 @@ void projectPass(uint count, bool first, bool last, inout vec2 motion, inout boo
     vec4 lambdas = kKeepLambdas && !first ? scratch[i] : vec4(0.0);
     float dl = constraintStep(a.x.xyz, b.x.xyz, a.x.w, b.x.w, restLength[i], frame.stretchCompliance, lambdas.x,
                               normal);
-    if (kSolver == kSolverPbdJacobi) {
-      a.sum += vec4(-a.x.w * dl * normal, 1.0);
-      b.sum += vec4(b.x.w * dl * normal, 1.0);
-    } else {
-      a.x.xyz = a.x.xyz - a.x.w * dl * normal;
-      b.x.xyz = b.x.xyz + b.x.w * dl * normal;
-    }
+    correct(a, b, dl, normal);
     if (kBending && i >= 2) {
       float db = constraintStep(c.x.xyz, b.x.xyz, c.x.w, b.x.w, bendRest[i], frame.bendCompliance, lambdas.y,
                                 normal);
-      if (kSolver == kSolverPbdJacobi) {
-        c.sum += vec4(-c.x.w * db * normal, 1.0);
-        b.sum += vec4(b.x.w * db * normal, 1.0);
-      } else {
-        c.x.xyz = c.x.xyz - c.x.w * db * normal;
-        b.x.xyz = b.x.xyz + b.x.w * db * normal;
-      }
+      correct(c, b, db, normal);
     }
     if (kKeepLambdas) scratch[i] = lambdas;
     if (!kBending) settle(i - 1, a, last, motion, finite);
