@@ -95,6 +95,12 @@ vec3 collideSphere(vec3 a, vec3 q, float len, vec3 centre, float radius) {
   return centre + safeNormalize(fromCentre, vec3(0.0, 1.0, 0.0)) * radius;
 }
 
+// Where a free particle at `old` with velocity `v` is after a substep under gravity alone.
+vec3 predictPosition(vec3 old, vec3 v) {
+  float dt = frame.gravityDt.w;
+  return old + dt * v + dt * dt * frame.gravityDt.xyz;
+}
+
 // Swept guard: if a long motion from `from` to `to` enters a sphere (a fast particle would tunnel,
 // or end past the centre where the nearest surface is the far side), stop it where it enters.
 // Short motions are left to the projection, so particles resting on a sphere still slide.

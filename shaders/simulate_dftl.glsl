@@ -6,8 +6,7 @@
 // colliders, held by the swept guard and moved out of the spheres of row `row`, its length kept.
 // `predicted` is the prediction, for the DFTL correction q - predicted.
 vec3 settleParticle(vec3 leader, vec3 old, vec3 v, float len, vec3 direction, uint row, out vec3 predicted) {
-  float dt = frame.gravityDt.w;
-  predicted = old + dt * v + dt * dt * frame.gravityDt.xyz;
+  predicted = predictPosition(old, v);
   vec3 q = leader + len * safeNormalize(predicted - leader, direction);
 #ifdef COLLIDERS
   for (uint c = 0; c < kColliderCount; ++c) {

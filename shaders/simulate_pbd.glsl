@@ -50,8 +50,7 @@ Held holdParticle(uint i, bool first, bool last) {
   h.start = h.x.xyz;
   if (first) {
     vec3 old = h.x.xyz;
-    float dt = frame.gravityDt.w;
-    vec3 predicted = h.x.w > 0.0 ? old + dt * v[i] + dt * dt * frame.gravityDt.xyz : old;
+    vec3 predicted = h.x.w > 0.0 ? predictPosition(old, v[i]) : old;
 #ifdef COLLIDERS
     for (uint c = 0; c < kColliderCount; ++c)
       predicted = sweptSphere(old, predicted, spheres[0][c].xyz, spheres[0][c].w);
