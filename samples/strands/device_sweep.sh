@@ -38,7 +38,8 @@ run)
   export STRANDS_SHADER_DIR="$PWD/.gpu/shaders"
   nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv > "$out/nvidia-smi.csv" 2>&1 || true
   .gpu/strands bench --sweep --json "$out/sweep.json" 2>&1 | tee "$out/sweep.log"
-  # The issue's headline size, with its own passes' timing (1M strands x 32 particles, no render).
+  # The issue's headline size as a whole frame, each pass timed (1M strands x 32 particles,
+  # simulated and rendered at 1280x720 with 4x MSAA).
   .gpu/strands bench --strands 1000000 --particles 32 --width 1280 --height 720 --msaa 4 --frames 60 \
     --json "$out/million.json" 2>&1 | tee "$out/million.log"
   ;;
