@@ -74,10 +74,9 @@ void settle(uint j, Held h, bool last, inout vec2 motion, inout bool finite) {
   vec3 p = pushOutOfSpheres(kSolver == kSolverPbdJacobi ? relaxed(h.x, h.sum) : h.x.xyz);
   x[j].xyz = p;
   if (last) {
-    vec3 realized = (p - h.start) / frame.gravityDt.w;
-    v[j] = frame.velocityDecay * realized;
+    v[j] = frame.velocityDecay * ((p - h.start) / frame.gravityDt.w);
     finite = finite && isFinite(p) && isFinite(v[j]);
-    motion = vec2(motion.x + 0.5 * dot(realized, realized), max(motion.y, length(realized)));
+    motion = addMotion(motion, p, h.start);
   }
 }
 
