@@ -1,19 +1,52 @@
 // The pieces of a DFTL sweep, shared by dftlStep (one substep) and the pipelined stages
 // (simulate_dftl_pipelined.glsl), so that the two agree bit for bit.
 
+#ifdef COLLIDERS
+// Sphere `sphere`'s part of the settling: the swept guard, then the push out of it.
+vec3 collideParticle(vec3 leader, vec3 old, vec3 q, float len, vec3 direction, vec4 sphere) {
+  vec3 swept = sweptSphere(old, q, sphere.xyz, sphere.w);
+  if (swept != q) q = leader + len * safeNormalize(swept - leader, direction);
+  return collideSphere(leader, q, len, sphere.xyz, sphere.w);
+}
+
+// The first sphere from `from` on that might move q (kColliderCount when none): the negations of
+// the early returns of sweptSphere and collideSphere, with margins, so that a sphere it passes
+// over would leave q exactly as it is in collideParticle, whatever the rounding (and NaN) of either.
+uint nextCollider(uint row, vec3 old, vec3 q, uint from) {
+  uint next = kColliderCount;
+  for (uint c = 0u; c < kColliderCount; ++c) {
+    vec4 sphere = spheres[row][c];
+    vec3 fromCentre = q - sphere.xyz, motion = q - old, offset = old - sphere.xyz;
+    float a = dot(motion, motion), b = dot(offset, motion), r2 = sphere.w * sphere.w;
+    bool inside = !(dot(fromCentre, fromCentre) >= 1.001 * r2);
+    bool sweeps = frame.guards.z != 0.0 && !(a < 0.06 * r2 || b >= 1e-5 * (dot(offset, offset) + a));
+    next = next == kColliderCount && c >= from && (inside || sweeps) ? c : next;
+  }
+  return next;
+}
+#endif
+
 // Where a particle settles: predicted under gravity from its position `old` and velocity `v`, put
 // `len` from the settled `leader` (along `direction` when that is degenerate), then, with
-// colliders, held by the swept guard and moved out of the spheres of row `row`, its length kept.
-// `predicted` is the prediction, for the DFTL correction q - predicted.
+// colliders, held by the swept guard and moved out of the spheres of row `row` in turn, its length
+// kept. `predicted` is the prediction, for the DFTL correction q - predicted.
+//
+// llvmpipe runs an `if` body whether or not a lane takes it, so a loop over the spheres would run
+// every sphere's collision for every particle. With more than one sphere, the loop below runs
+// collideParticle only on the spheres nextCollider finds, in order, as often as the lane of the
+// SIMD group with the most of them needs: once where no particle touches two. With one sphere
+// there is nothing to skip, and the tests would cost more than they save.
 vec3 settleParticle(vec3 leader, vec3 old, vec3 v, float len, vec3 direction, uint row, out vec3 predicted) {
   predicted = predictPosition(old, v);
   vec3 q = leader + len * safeNormalize(predicted - leader, direction);
 #ifdef COLLIDERS
-  for (uint c = 0; c < kColliderCount; ++c) {
-    vec4 sphere = spheres[row][c];
-    vec3 swept = sweptSphere(old, q, sphere.xyz, sphere.w);
-    if (swept != q) q = leader + len * safeNormalize(swept - leader, direction);
-    q = collideSphere(leader, q, len, sphere.xyz, sphere.w);
+  if (kColliderCount == 1u) return collideParticle(leader, old, q, len, direction, spheres[row][0]);
+  for (uint c = nextCollider(row, old, q, 0u); c < kColliderCount;) {
+    vec4 sphere = spheres[row][0];
+    for (uint k = 1u; k < kColliderCount; ++k) sphere = k == c ? spheres[row][k] : sphere; // selects
+    q = collideParticle(leader, old, q, len, direction, sphere);
+    c = nextCollider(row, old, q, c + 1u);
+    if (c >= kColliderCount) break; // the end tested at the bottom too (strands_raster.comp.glsl)
   }
 #endif
   return q;

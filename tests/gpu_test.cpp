@@ -16,15 +16,25 @@ using namespace test;
 // the CPU reference starts each frame from the GPU's state and steps it in double; the GPU's float
 // result agrees to 1e-5 of the strand length (2.4 micrometres) at every particle (measured on
 // lavapipe: 2.4e-7 m for DFTL), tangents to 5e-3 (a strand folded on itself makes the central
-// difference short and its direction ill-conditioned; measured 1.3e-3).
+// difference short and its direction ill-conditioned; measured 1.3e-3). DFTL also runs with
+// three more spheres under the head, as DFTL's collision skips the spheres a particle does not
+// touch and must still resolve the others in order.
+// Three spheres under the head's (neck and shoulders), where the hanging strands rest.
+void addShoulders(hair::Scene& scene) {
+  for (glm::dvec3 centre : {glm::dvec3(0.0, -0.16, 0.05), glm::dvec3(0.09, -0.14, 0.0), glm::dvec3(-0.09, -0.14, 0.0)})
+    scene.colliders.push_back({centre, centre.x == 0.0 ? 0.06 : 0.05});
+}
+
 struct SolverCase {
   const char* name;
   hair::SolverMethod method;
   uint32_t iterations;
   bool bending;
+  bool shoulders = false;
 };
 
 const SolverCase kSolverCases[] = {{"dftl", hair::SolverMethod::Dftl, 1, false},
+                                   {"dftl_four_colliders", hair::SolverMethod::Dftl, 1, false, true},
                                    {"ftl", hair::SolverMethod::Ftl, 1, false},
                                    {"pbd_gauss_seidel", hair::SolverMethod::PbdGaussSeidel, 2, true},
                                    {"pbd_jacobi", hair::SolverMethod::PbdJacobi, 4, false},
@@ -39,6 +49,7 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
     scene.solver.bending = solver.bending;
     scene.solver.relaxation = solver.method == hair::SolverMethod::PbdJacobi ? 1.5 : 1.0;
     scene.solver.dampingPerSecond = 1.5; // the explicit damping is mirrored too
+    if (solver.shoulders) addShoulders(scene);
     hair::StrandSet set = capSet(scene, 128);
     hair::Simulation simulation = simulationFor(context, scene, set);
     double worstPosition = 0.0, worstTangent = 0.0;
@@ -69,12 +80,15 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
 // substeps dispatched one by one, bit for bit, diagnostics (the last substep's) included: with 4
 // substeps (one chunk), 8 (two of 4), 5 (3 + 2: the last chunk part-full) and 9 (three of 3: a
 // middle chunk too), each also with a NaN put into one strand, which makes the first substep
-// reset it and the frame run the remaining substeps one at a time.
+// reset it and the frame run the remaining substeps one at a time; 5 and 9 also with four colliders
+// (addShoulders), whose collision loop runs a different number of passes in each stage.
 TEST_F(GpuTest, PipelinedSubstepsEqualTheSubstepsOneByOne) {
-  for (uint32_t substeps : {4u, 8u, 5u, 9u})
+  const std::pair<uint32_t, bool> cases[] = {{4u, false}, {8u, false}, {5u, false}, {9u, false}, {5u, true}, {9u, true}};
+  for (auto [substeps, shoulders] : cases)
     for (bool poison : {false, true}) {
       hair::Scene scene = hair::defaultScene();
       scene.solver.substeps = substeps;
+      if (shoulders) addShoulders(scene);
       hair::StrandSet set = capSet(scene, 64);
       hair::Simulation whole = simulationFor(context, scene, set, true), inTurn = simulationFor(context, scene, set, true);
       uint32_t differing = 0, nonFinite = 0;
@@ -101,8 +115,8 @@ TEST_F(GpuTest, PipelinedSubstepsEqualTheSubstepsOneByOne) {
       }
       hair::destroySimulation(context, whole);
       hair::destroySimulation(context, inTurn);
-      EXPECT_EQ(differing, 0u) << substeps << " substeps, NaN " << poison;
-      EXPECT_EQ(nonFinite, 0u) << substeps << " substeps, NaN " << poison;
+      EXPECT_EQ(differing, 0u) << substeps << " substeps, NaN " << poison << ", four colliders " << shoulders;
+      EXPECT_EQ(nonFinite, 0u) << substeps << " substeps, NaN " << poison << ", four colliders " << shoulders;
     }
 }
 
