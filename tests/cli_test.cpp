@@ -98,7 +98,8 @@ TEST(Cli, BenchWritesMedianAndP95PerPass) {
   EXPECT_LT(diagnostics["energy_ratio"].get<double>(), 1.05); // DFTL does not create energy
 }
 
-// The CPU baseline times the same step (the double reference) on one thread and on all of them.
+// The CPU baseline times the same step (the reference, in float as on the GPU) on one thread and on
+// all of them.
 TEST(Cli, BenchTimesTheCpuBaseline) {
   std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/bench_cpu.json";
   CommandResult result = runStrands("bench --cpu-baseline --frames 4 --warmup 1 --strands 200 --width 64 --height 64 "
@@ -107,7 +108,7 @@ TEST(Cli, BenchTimesTheCpuBaseline) {
   ASSERT_EQ(result.status, 0) << result.output;
   std::ifstream file(path);
   nlohmann::json cpu = nlohmann::json::parse(file)["cpu_baseline"];
-  EXPECT_EQ(cpu["precision"], "double");
+  EXPECT_EQ(cpu["precision"], "float");
   EXPECT_GT(cpu["one_thread_ms"].get<double>(), 0.0);
   EXPECT_GT(cpu["all_threads_ms"].get<double>(), 0.0);
   EXPECT_GE(cpu["threads"].get<int>(), 1);

@@ -1,4 +1,4 @@
-// CPU tests: the double-precision reference step, the pendulum period, the emitter and textures.
+// CPU tests: the reference step (double, and the float one the CPU baseline runs), the pendulum period, the emitter and textures.
 #include "support.h"
 
 #include "hair/textures.h"
@@ -106,6 +106,37 @@ TEST(Reference, WithoutTheColliderStrandsFallThroughTheHead) {
   glm::dvec3 centre = glm::dvec3(hair::headTransform(scene, 1.0)[3]);
   for (const glm::dvec3& p : state.positions) inside += glm::length(p - centre) < scene.head.radiusMeters * 0.99;
   EXPECT_GT(inside, 100u);
+}
+
+// The CPU baseline steps the reference in float, the GPU's precision: the same algorithm. Frame by
+// frame from the double state (hair is chaotic, so whole trajectories part), for DFTL and XPBD in
+// the default scene, the float step agrees with the double one to 1e-5 of the strand length at
+// every particle, as the GPU does (measured: 2.0e-7 m and 2.8e-7 m).
+TEST(Reference, TheFloatStepIsTheDoubleStep) {
+  for (hair::SolverMethod method : {hair::SolverMethod::Dftl, hair::SolverMethod::Xpbd}) {
+    hair::Scene scene = hair::defaultScene();
+    scene.solver.method = method;
+    scene.solver.bending = method == hair::SolverMethod::Xpbd;
+    hair::StrandSet set = capSet(scene, 128);
+    hair::ReferenceState state = hair::referenceInitialState(set);
+    double worst = 0.0;
+    for (uint64_t frame = 0; frame < 40; ++frame) {
+      hair::BasicReferenceState<float> single = hair::referenceInitialState<float>(set);
+      for (size_t i = 0; i < state.positions.size(); ++i) {
+        single.positions[i] = glm::vec3(state.positions[i]);
+        single.velocities[i] = glm::vec3(state.velocities[i]);
+      }
+      for (const hair::StepInput& step : hair::frameSteps(scene, frame)) {
+        hair::referenceStep(state, set, step, scene.colliders);
+        hair::referenceStep(single, set, step, scene.colliders);
+      }
+      for (size_t i = 0; i < state.positions.size(); ++i)
+        worst = std::max(worst, glm::length(glm::dvec3(single.positions[i]) - state.positions[i]));
+    }
+    EXPECT_LT(worst / scene.strands.lengthMeters, 1e-5) << "worst difference " << worst << " m";
+    std::printf("%s: float against double, worst per-frame difference %.3g m\n",
+                method == hair::SolverMethod::Dftl ? "dftl" : "xpbd", worst);
+  }
 }
 
 // The default scene has the stated shape: counts, lengths, roots on the head, pinned roots.

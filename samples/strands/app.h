@@ -112,7 +112,7 @@ vk::Rgba8Image renderOffscreen(App& app, uint32_t frames);
 // One run on one thread and one on all, each with its own state and frame times.
 struct CpuBaseline {
   uint32_t threads = 1; // "all": the hardware's
-  hair::ReferenceState oneThread, allThreads;
+  hair::BasicReferenceState<float> oneThread, allThreads; // the step in the GPU's precision
   uint64_t frame = 0;
   std::vector<double> oneThreadMs, allThreadsMs;
 };

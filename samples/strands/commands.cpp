@@ -54,15 +54,15 @@ void printSceneLine(const App& app) {
               unsigned(app.renderer.target.samples));
 }
 
-// The CPU baseline: the same step (the double-precision reference, the very algorithm of the
-// shader) on one thread and on all, from the host milliseconds of frames timed in turn with the
+// The CPU baseline: the same step (the reference, the very algorithm of the shader, in float as the
+// GPU steps) on one thread and on all, from the host milliseconds of frames timed in turn with the
 // GPU's.
 nlohmann::json cpuBaselineJson(const CpuBaseline& cpu, double gpuMedianMs) {
   uint32_t all = cpu.threads;
-  nlohmann::json result = {{"precision", "double"}, {"frames", cpu.oneThreadMs.size()}, {"threads", all}};
+  nlohmann::json result = {{"precision", "float"}, {"frames", cpu.oneThreadMs.size()}, {"threads", all}};
   result["one_thread_ms"] = median(cpu.oneThreadMs);
   result["all_threads_ms"] = median(cpu.allThreadsMs);
-  std::printf("cpu baseline (double, same step): %.3f ms on 1 thread, %.3f ms on %u; the GPU simulation is %.2fx the "
+  std::printf("cpu baseline (float, same step): %.3f ms on 1 thread, %.3f ms on %u; the GPU simulation is %.2fx the "
               "single thread\n",
               result["one_thread_ms"].get<double>(), result["all_threads_ms"].get<double>(), all,
               result["one_thread_ms"].get<double>() / gpuMedianMs);

@@ -160,7 +160,7 @@ LogLogPlot scalingPlot(const nlohmann::json& sweep) {
   plot.xLabel = "particles";
   plot.yLabel = "ms per frame (median)";
   plot.caption = {sweep["device"].get<std::string>() + " (" + sweep["driver"].get<std::string>() + ")",
-                  "DFTL, default scene settings; CPU: the same step in double on one thread"};
+                  "DFTL, default scene settings; CPU: the same step in float on one thread"};
   std::map<int, PlotSeries> gpu, cpu;
   for (const auto& r : sweep["simulation"]) {
     int perStrand = r["particles_per_strand"].get<int>();
