@@ -99,7 +99,7 @@ TEST(Cli, BenchWritesMedianAndP95PerPass) {
 }
 
 // The CPU baseline times the same step (the reference, in float as on the GPU) on one thread and on
-// all of them.
+// all of them, and the same frames as the GPU: after the warm-up frame, from frame 1.
 TEST(Cli, BenchTimesTheCpuBaseline) {
   std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/bench_cpu.json";
   CommandResult result = runStrands("bench --cpu-baseline --frames 4 --warmup 1 --strands 200 --width 64 --height 64 "
@@ -109,6 +109,7 @@ TEST(Cli, BenchTimesTheCpuBaseline) {
   std::ifstream file(path);
   nlohmann::json cpu = nlohmann::json::parse(file)["cpu_baseline"];
   EXPECT_EQ(cpu["precision"], "float");
+  EXPECT_EQ(cpu["first_frame"], 1);
   EXPECT_GT(cpu["one_thread_ms"].get<double>(), 0.0);
   EXPECT_GT(cpu["all_threads_ms"].get<double>(), 0.0);
   EXPECT_GE(cpu["threads"].get<int>(), 1);

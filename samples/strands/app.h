@@ -106,19 +106,21 @@ void resetApp(App& app);
 // compiles at first use), the second is the image and its timing.
 vk::Rgba8Image renderOffscreen(App& app, uint32_t frames);
 
-// The CPU baseline: the same step (the double reference, the shader's own algorithm) timed on the
-// host, from rest, a frame at a time, so that a benchmark can interleave it with the GPU's frames
-// (on a shared, noisy machine both then see the same disturbances).
+// The CPU baseline: the same step (the reference, the shader's own algorithm, in float as on the
+// GPU) timed on the host, from rest, a frame at a time, so that a benchmark can interleave it with
+// the GPU's frames (on a shared, noisy machine both then see the same disturbances).
 // One run on one thread and one on all, each with its own state and frame times.
 struct CpuBaseline {
   uint32_t threads = 1; // "all": the hardware's
-  hair::BasicReferenceState<float> oneThread, allThreads; // the step in the GPU's precision
-  uint64_t frame = 0;
+  hair::BasicReferenceState<float> oneThread, allThreads;
+  uint64_t frame = 0;      // the next frame the states step
+  uint64_t firstTimed = 0; // the first frame timed
   std::vector<double> oneThreadMs, allThreadsMs;
 };
 CpuBaseline cpuBaseline(const App& app);
-// Waits for the GPU frames in flight (so the two do not overlap), then times the next frame on
-// one thread and on all.
+// Waits for the GPU frames in flight (so the two do not overlap), steps the CPU's states untimed up
+// to the frame the GPU stepped last, then times that frame on one thread and on all: a frame's cost
+// on the CPU depends on the hair's pose (contacts cost more), so both time the same frames.
 void timeCpuFrame(App& app, CpuBaseline& baseline);
 
 // The camera view of the scene at the app's current time.

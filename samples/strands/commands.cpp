@@ -59,7 +59,8 @@ void printSceneLine(const App& app) {
 // GPU's.
 nlohmann::json cpuBaselineJson(const CpuBaseline& cpu, double gpuMedianMs) {
   uint32_t all = cpu.threads;
-  nlohmann::json result = {{"precision", "float"}, {"frames", cpu.oneThreadMs.size()}, {"threads", all}};
+  nlohmann::json result = {
+      {"precision", "float"}, {"frames", cpu.oneThreadMs.size()}, {"first_frame", cpu.firstTimed}, {"threads", all}};
   result["one_thread_ms"] = median(cpu.oneThreadMs);
   result["all_threads_ms"] = median(cpu.allThreadsMs);
   std::printf("cpu baseline (float, same step): %.3f ms on 1 thread, %.3f ms on %u; the GPU simulation is %.2fx the "
