@@ -135,6 +135,8 @@ TEST(Cli, BenchSweepWritesTheStableJson) {
     EXPECT_GE(row["p95_ms"].get<double>(), row["median_ms"].get<double>());
     EXPECT_GT(row["bandwidth_fraction"].get<double>(), 0.0);
     EXPECT_GT(row["cpu_1thread_ms"].get<double>(), 0.0);
+    EXPECT_EQ(row["cpu_precision"], "float");
+    EXPECT_EQ(row["cpu_first_frame"], 3); // after the sweep's 3 warm-up frames, as the GPU's
   }
   std::string stem = path.substr(0, path.size() - 5);
   EXPECT_TRUE(std::ifstream(stem + ".md").good());

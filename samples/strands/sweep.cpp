@@ -117,6 +117,8 @@ Row runRow(const Options& options, hair::Scene scene, bool render, double bandwi
                      {"cpu_1thread_ms", median(cpu.oneThreadMs)},
                      {"cpu_all_threads_ms", median(cpu.allThreadsMs)},
                      {"cpu_threads", cpu.threads},
+                     {"cpu_precision", "float"},
+                     {"cpu_first_frame", cpu.firstTimed},
                      {"gpu_speedup_over_1thread", median(cpu.oneThreadMs) / median(ms)}});
   }
   destroyApp(app);
@@ -128,7 +130,9 @@ std::string markdownOf(const nlohmann::json& sweep) {
   char line[256];
   std::string md = "# strands bench --sweep\n\n" + sweep["device"].get<std::string>() + " (" +
                    sweep["driver"].get<std::string>() + ")\n\n";
-  std::snprintf(line, sizeof(line), "Bandwidth probe (256 MiB copy): %.2f GB/s.\n\n## Simulation\n\n",
+  std::snprintf(line, sizeof(line),
+                "Bandwidth probe (256 MiB copy): %.2f GB/s.\n\n## Simulation\n\nCPU: the same DFTL step (the "
+                "reference, in float), timing the GPU's frames.\n\n",
                 sweep["bandwidth_probe_bytes_per_second"].get<double>() * 1e-9);
   md += line;
   md += "| strands | particles/strand | median ms | p95 ms | particle updates/s | bandwidth | CPU 1 thread ms | "
