@@ -304,10 +304,12 @@ CpuBaseline cpuBaseline(const App& app) {
 void timeCpuFrame(App& app, CpuBaseline& baseline) {
   finishFrames(app);
   uint64_t gpuFrame = app.headFrames > 0 ? app.headFrames - 1 : 0;
-  for (; baseline.frame < gpuFrame; ++baseline.frame)
-    for (const hair::StepInput& step : hair::frameSteps(app.scene, baseline.frame))
-      for (hair::BasicReferenceState<float>* state : {&baseline.oneThread, &baseline.allThreads})
-        hair::referenceStep(*state, app.assets.strands, step, app.scene.colliders, baseline.threads);
+  if (baseline.frame < gpuFrame) {
+    for (; baseline.frame < gpuFrame; ++baseline.frame)
+      for (const hair::StepInput& step : hair::frameSteps(app.scene, baseline.frame))
+        hair::referenceStep(baseline.oneThread, app.assets.strands, step, app.scene.colliders, baseline.threads);
+    baseline.allThreads = baseline.oneThread; // the same state: a strand steps alike on any thread
+  }
   if (baseline.oneThreadMs.empty()) baseline.firstTimed = baseline.frame;
   std::vector<hair::StepInput> steps = hair::frameSteps(app.scene, baseline.frame++);
   for (uint32_t threads : {1u, baseline.threads}) {
