@@ -297,7 +297,7 @@ vk::Rgba8Image renderOffscreen(App& app, uint32_t frames) {
 CpuBaseline cpuBaseline(const App& app) {
   CpuBaseline baseline;
   baseline.threads = std::max(1u, std::thread::hardware_concurrency());
-  baseline.oneThread = baseline.allThreads = hair::referenceInitialState<float>(app.assets.strands);
+  baseline.oneThread = baseline.allThreads = hair::referenceInitialState<CpuBaseline::Real>(app.assets.strands);
   return baseline;
 }
 
@@ -313,7 +313,7 @@ void timeCpuFrame(App& app, CpuBaseline& baseline) {
   if (baseline.oneThreadMs.empty()) baseline.firstTimed = baseline.frame;
   std::vector<hair::StepInput> steps = hair::frameSteps(app.scene, baseline.frame++);
   for (uint32_t threads : {1u, baseline.threads}) {
-    hair::BasicReferenceState<float>& state = threads == 1 ? baseline.oneThread : baseline.allThreads;
+    hair::BasicReferenceState<CpuBaseline::Real>& state = threads == 1 ? baseline.oneThread : baseline.allThreads;
     auto start = std::chrono::steady_clock::now();
     for (const hair::StepInput& step : steps)
       hair::referenceStep(state, app.assets.strands, step, app.scene.colliders, threads);

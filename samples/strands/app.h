@@ -112,7 +112,9 @@ vk::Rgba8Image renderOffscreen(App& app, uint32_t frames);
 // One run on one thread and one on all, each with its own state and frame times.
 struct CpuBaseline {
   uint32_t threads = 1; // "all": the hardware's
-  hair::BasicReferenceState<float> oneThread, allThreads;
+  using Real = float;
+  static constexpr const char* kPrecision = "float"; // Real's name, for the reports
+  hair::BasicReferenceState<Real> oneThread, allThreads;
   uint64_t frame = 0;      // the next frame the states step
   uint64_t firstTimed = 0; // the first frame timed
   std::vector<double> oneThreadMs, allThreadsMs;

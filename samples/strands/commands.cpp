@@ -60,12 +60,12 @@ void printSceneLine(const App& app) {
 nlohmann::json cpuBaselineJson(const CpuBaseline& cpu, double gpuMedianMs) {
   uint32_t all = cpu.threads;
   nlohmann::json result = {
-      {"precision", "float"}, {"frames", cpu.oneThreadMs.size()}, {"first_frame", cpu.firstTimed}, {"threads", all}};
+      {"precision", CpuBaseline::kPrecision}, {"frames", cpu.oneThreadMs.size()}, {"first_frame", cpu.firstTimed}, {"threads", all}};
   result["one_thread_ms"] = median(cpu.oneThreadMs);
   result["all_threads_ms"] = median(cpu.allThreadsMs);
-  std::printf("cpu baseline (float, same step): %.3f ms on 1 thread, %.3f ms on %u; the GPU simulation is %.2fx the "
+  std::printf("cpu baseline (%s, same step): %.3f ms on 1 thread, %.3f ms on %u; the GPU simulation is %.2fx the "
               "single thread\n",
-              result["one_thread_ms"].get<double>(), result["all_threads_ms"].get<double>(), all,
+              CpuBaseline::kPrecision, result["one_thread_ms"].get<double>(), result["all_threads_ms"].get<double>(), all,
               result["one_thread_ms"].get<double>() / gpuMedianMs);
   result["gpu_speedup_over_one_thread"] = result["one_thread_ms"].get<double>() / gpuMedianMs;
   return result;

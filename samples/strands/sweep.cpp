@@ -117,7 +117,7 @@ Row runRow(const Options& options, hair::Scene scene, bool render, double bandwi
                      {"cpu_1thread_ms", median(cpu.oneThreadMs)},
                      {"cpu_all_threads_ms", median(cpu.allThreadsMs)},
                      {"cpu_threads", cpu.threads},
-                     {"cpu_precision", "float"},
+                     {"cpu_precision", CpuBaseline::kPrecision},
                      {"cpu_first_frame", cpu.firstTimed},
                      {"gpu_speedup_over_1thread", median(cpu.oneThreadMs) / median(ms)}});
   }
