@@ -30,6 +30,10 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
   expectUsageError("render --out", "strands render: --out needs a value (PATH)");
   expectUsageError("render --frames -3", "strands render: --frames: must be a positive integer (got '-3')");
   expectUsageError("render --frames 3x", "strands render: --frames: must be a positive integer (got '3x')");
+  expectUsageError("render --strands 100000000",
+                   "strands render: --strands: must be at most 67108864 (got '100000000')");
+  expectUsageError("bench --frames 99999999999999999999",
+                   "strands bench: --frames: must be at most 10000000 (got '99999999999999999999')");
   expectUsageError("bench --width 8", "strands bench: --width: must be an integer from 16 to 16384 (got '8')");
   expectUsageError("render --damping 1.5", "strands render: --damping: must be at least 0 and at most 1 (got '1.5')");
   expectUsageError("render --dt 0", "strands render: --dt: must be greater than 0 and at most 1 (got '0')");

@@ -29,7 +29,11 @@ std::string parseCount(const std::string& value, uint64_t low, uint64_t high, ui
   auto [end, error] = std::from_chars(value.data(), value.data() + value.size(), parsed);
   bool ok = !value.empty() && error == std::errc() && end == value.data() + value.size();
   if (!ok || parsed < low || parsed > high) {
-    if (low == 1 && high >= 1000000) return "must be a positive integer" + got(value);
+    bool digits = !value.empty() && end == value.data() + value.size(); // a number, maybe past 64 bits
+    bool tooBig = digits && (error == std::errc::result_out_of_range || (error == std::errc() && parsed > high));
+    if (low == 1 && high >= 1000000)
+      return (tooBig ? "must be at most " + std::to_string(high) : std::string("must be a positive integer")) +
+             got(value);
     return "must be an integer from " + std::to_string(low) + " to " + std::to_string(high) + got(value);
   }
   out = uint32_t(parsed);
