@@ -180,4 +180,30 @@ TEST(Render, ComputeRasterizerMatchesTheGeometryShaderWithWideStrands) {
   expectComputeMatchesGeometry(scene, {1.0, 0.005}, "wide_strands");
 }
 
+// A camera straight above or below its target looks along the up axis: the view must still be a
+// rotation, with the target at the centre and the world's x and z along the screen's axes.
+TEST(Render, ACameraLookingStraightDownOrUpHasAView) {
+  for (double height : {1.0, -1.0}) {
+    hair::Camera camera = hair::defaultScene().camera;
+    camera.target = glm::dvec3(0.0);
+    camera.eye = glm::dvec3(0.0, height, 0.0);
+    glm::mat4 viewProjection = hair::viewProjection(camera, 1280, 720);
+    auto ndc = [&](glm::vec3 p) {
+      glm::vec4 clip = viewProjection * glm::vec4(p, 1.0f);
+      return glm::vec3(clip) / clip.w;
+    };
+    for (int column = 0; column < 4; ++column)
+      for (int row = 0; row < 4; ++row) ASSERT_TRUE(std::isfinite(viewProjection[column][row])) << height;
+    glm::vec3 centre = ndc(glm::vec3(0.0f)), side = ndc(glm::vec3(0.1f, 0.0f, 0.0f));
+    glm::vec3 ahead = ndc(glm::vec3(0.0f, 0.0f, -0.1f));
+    EXPECT_NEAR(centre.x, 0.0f, 1e-6f);
+    EXPECT_NEAR(centre.y, 0.0f, 1e-6f);
+    EXPECT_NEAR(side.y, 0.0f, 1e-6f) << "x lies along the screen's horizontal axis";
+    EXPECT_GT(std::abs(side.x), 0.1f);
+    EXPECT_NEAR(ahead.x, 0.0f, 1e-6f) << "z lies along the screen's vertical axis";
+    // Looking down, -z is up on the screen (Vulkan's y points down); looking up, -z is down.
+    EXPECT_LT(height > 0.0 ? ahead.y : -ahead.y, -0.1f);
+  }
+}
+
 } // namespace

@@ -234,7 +234,12 @@ void destroyRenderer(const vk::Context& context, StrandRenderer& renderer) {
 }
 
 glm::mat4 viewProjection(const Camera& camera, uint32_t width, uint32_t height) {
-  glm::dmat4 view = glm::lookAt(camera.eye, camera.target, glm::dvec3(0.0, 1.0, 0.0));
+  // The screen's up is +y, but for a camera that looks straight down or up +y is the view axis,
+  // which leaves lookAt no side to the screen (a division by zero): the up is then the direction
+  // a camera looking along -z has after tilting to it, -z looking down and +z looking up.
+  glm::dvec3 forward = glm::normalize(camera.target - camera.eye), up(0.0, 1.0, 0.0);
+  if (glm::length(glm::cross(forward, up)) < 1e-9) up = glm::dvec3(0.0, 0.0, forward.y < 0.0 ? -1.0 : 1.0);
+  glm::dmat4 view = glm::lookAt(camera.eye, camera.target, up);
   glm::dmat4 projection = glm::perspectiveRH_ZO(glm::radians(camera.fovYDegrees), double(width) / height,
                                                 camera.nearMeters, camera.farMeters);
   projection[1][1] *= -1.0; // Vulkan's clip space has y down
