@@ -36,7 +36,12 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
                    "strands bench: --frames: must be at most 10000000 (got '99999999999999999999')");
   expectUsageError("bench --width 8", "strands bench: --width: must be an integer from 16 to 16384 (got '8')");
   expectUsageError("render --damping 1.5", "strands render: --damping: must be at least 0 and at most 1 (got '1.5')");
-  expectUsageError("render --dt 0", "strands render: --dt: must be greater than 0 and at most 1 (got '0')");
+  expectUsageError("render --dt 0", "strands render: --dt: must be at least 1e-06 and at most 1 (got '0')");
+  expectUsageError("render --dt 1e-300", "strands render: --dt: must be at least 1e-06 and at most 1 (got '1e-300')");
+  expectUsageError("render --dt 0.5 --gravity 0,-10000,0",
+                   "strands render: --dt, --gravity: a frame of 0.5 s in substeps of at most 0.000261008 s "
+                   "(max_substep 0.00833333 s, shortened for gravity of 10000 m/s^2) needs 1916 substeps, more than "
+                   "the limit of 1000 (solver.max_substep)");
   expectUsageError("render --dt nan", "strands render: --dt: must be a finite number (got 'nan')");
   expectUsageError("render --gravity 0,inf,0",
                    "strands render: --gravity: component 2 must be a finite number (got 'inf')");
@@ -61,6 +66,16 @@ TEST(Cli, HelpListsTheOptionsAndSucceeds) {
   EXPECT_EQ(result.status, 0);
   EXPECT_NE(result.output.find("usage: strands render [options]"), std::string::npos) << result.output;
   EXPECT_NE(result.output.find("--out PATH"), std::string::npos) << result.output;
+}
+
+// The scene line gives the substeps the frame takes, with the guard's share.
+TEST(Cli, TheSceneLineSaysWhenTheGuardAddsSubsteps) {
+  std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/guarded.png";
+  CommandResult result =
+      runStrands("render --frames 1 --strands 10 --width 64 --height 64 --dt 0.05 --out '" + path + "'");
+  EXPECT_EQ(result.status, 0) << result.output;
+  EXPECT_NE(result.output.find("6 substeps of 8.333 ms (raised from 4 by solver.max_substep)"), std::string::npos)
+      << result.output;
 }
 
 TEST(Cli, AFailedWriteLeavesNoFile) {

@@ -63,7 +63,11 @@ TEST(SceneFile, BadScenesGetOneClearError) {
             "scene.json: strands.count: must be an integer from 1 to 33554432 (got -3)");
   EXPECT_EQ(parseError("{\"strands\": {\"count\": \"many\"}}"),
             "scene.json: strands.count: must be an integer from 1 to 33554432 (got \"many\")");
-  EXPECT_EQ(parseError("{\"solver\": {\"dt\": 0}}"), "scene.json: solver.dt: must be greater than 0 and at most 1 (got 0)");
+  EXPECT_EQ(parseError("{\"solver\": {\"dt\": 0}}"),
+            "scene.json: solver.dt: must be at least 1e-06 and at most 1 (got 0)");
+  EXPECT_EQ(parseError("{\"solver\": {\"max_substep\": 1e-5}}"),
+            "scene.json: solver.max_substep: a frame of 0.0166667 s in substeps of at most 1e-05 s needs 1667 "
+            "substeps, more than the limit of 1000");
   EXPECT_EQ(parseError("{\"solver\": {\"damping\": 1e999}}"),
             "scene.json: not valid JSON: number overflow parsing '1e999'");
   EXPECT_EQ(parseError("{\"solver\": {\"gravity\": [0, -9.81]}}"),

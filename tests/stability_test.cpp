@@ -729,7 +729,7 @@ TEST_F(Stability, RigidXpbdAtTheLimitIsStable) {
 }
 
 // ---------------------------------------------------------------------------------------------
-// 13. dt of 0, negative or NaN. A scene file with one is rejected with a clear error; a StepInput
+// 13. dt of 0, negative, NaN or below 1 us. A scene file with one is rejected with a clear error; a StepInput
 // with one that reaches the shader or the CPU reference is skipped: every buffer unchanged, bit for
 // bit, so no NaN. Every solver, after 5 frames of the default scene.
 TEST_F(Stability, BadTimeStepsAreRejectedAndSkipped) {
@@ -739,9 +739,13 @@ TEST_F(Stability, BadTimeStepsAreRejectedAndSkipped) {
     EXPECT_FALSE(hair::parseScene(text, "scene.json", ".", scene, error)) << text;
     return error;
   };
-  EXPECT_EQ(parseError("{\"solver\": {\"dt\": 0}}"), "scene.json: solver.dt: must be greater than 0 and at most 1 (got 0)");
+  EXPECT_EQ(parseError("{\"solver\": {\"dt\": 0}}"),
+            "scene.json: solver.dt: must be at least 1e-06 and at most 1 (got 0)");
   EXPECT_EQ(parseError("{\"solver\": {\"dt\": -0.01}}"),
-            "scene.json: solver.dt: must be greater than 0 and at most 1 (got -0.01)");
+            "scene.json: solver.dt: must be at least 1e-06 and at most 1 (got -0.01)");
+  // A step that float would make 0 (or denormal), which the shader would skip frame after frame.
+  EXPECT_EQ(parseError("{\"solver\": {\"dt\": 1e-300}}"),
+            "scene.json: solver.dt: must be at least 1e-06 and at most 1 (got 1e-300)");
   EXPECT_NE(parseError("{\"solver\": {\"dt\": NaN}}").find("not valid JSON"), std::string::npos); // JSON has no NaN
   EXPECT_EQ(parseError("{\"solver\": {\"max_substep\": 0}}"),
             "scene.json: solver.max_substep: must be greater than 0 and at most 1 (got 0)");

@@ -6,6 +6,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <sstream>
 
 namespace hair {
 namespace {
@@ -65,12 +66,34 @@ glm::dmat4 simulationTransform(const Scene& scene, double timeSeconds) {
   return glm::translate(glm::dmat4(1.0), -simulationOrigin(scene)) * headTransform(scene, timeSeconds);
 }
 
+namespace {
+
+// The longest substep the guard allows, and how many of those a frame needs.
+double longestSubstep(const Solver& solver) {
+  double gravity = glm::length(solver.gravity);
+  return solver.maxSubstepSeconds * (gravity > 9.81 ? std::sqrt(9.81 / gravity) : 1.0);
+}
+
+double guardSubsteps(const Solver& solver) {
+  return std::ceil(solver.frameSeconds / longestSubstep(solver) - 1e-9);
+}
+
+} // namespace
+
 uint32_t effectiveSubsteps(const Solver& solver) {
   if (!solver.guards || !(solver.frameSeconds > 0.0) || !std::isfinite(solver.frameSeconds)) return solver.substeps;
-  double gravity = glm::length(solver.gravity);
-  double longest = solver.maxSubstepSeconds * (gravity > 9.81 ? std::sqrt(9.81 / gravity) : 1.0);
-  double needed = std::ceil(solver.frameSeconds / longest - 1e-9);
-  return std::max(solver.substeps, uint32_t(std::min(needed, 1000.0)));
+  return std::max(solver.substeps, uint32_t(std::min(guardSubsteps(solver), double(kMaxSubsteps))));
+}
+
+std::string substepGuardError(const Solver& solver) {
+  if (!solver.guards || !(guardSubsteps(solver) > kMaxSubsteps)) return "";
+  std::ostringstream text;
+  text << "a frame of " << solver.frameSeconds << " s in substeps of at most " << longestSubstep(solver) << " s";
+  if (longestSubstep(solver) != solver.maxSubstepSeconds)
+    text << " (max_substep " << solver.maxSubstepSeconds << " s, shortened for gravity of "
+         << glm::length(solver.gravity) << " m/s^2)";
+  text << " needs " << guardSubsteps(solver) << " substeps, more than the limit of " << kMaxSubsteps;
+  return text.str();
 }
 
 std::vector<StepInput> frameSteps(const Scene& scene, uint64_t frameIndex, bool moveHead) {

@@ -72,9 +72,16 @@ struct Solver {
   glm::dvec3 gravity = {0.0, -9.81, 0.0};
 };
 
+constexpr uint32_t kMaxSubsteps = 1000;    // per frame, asked for or raised by the guard
+constexpr double kMinFrameSeconds = 1e-6; // so that a substep, in float, is never 0 or denormal
+
 // Substeps a frame takes: at least `substeps`, and enough that each is at most maxSubstepSeconds,
 // shortened by sqrt(9.81 / |g|) under stronger gravity.
 uint32_t effectiveSubsteps(const Solver& solver);
+
+// Empty when effectiveSubsteps keeps every substep within the guard in at most kMaxSubsteps;
+// otherwise what the frame would need, for the error that refuses the scene.
+std::string substepGuardError(const Solver& solver);
 
 enum class AnimationKind { None, Swing, Keyframes };
 

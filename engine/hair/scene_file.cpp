@@ -197,8 +197,8 @@ void readSolver(Reader& r, Solver& solver) {
   r.boolean("simulate", solver.simulate);
   int method = r.choice("method", solverNames());
   if (method >= 0) solver.method = SolverMethod(method);
-  r.number("dt", solver.frameSeconds, 0.0, 1.0, true);
-  r.count("substeps", solver.substeps, 1, 1000);
+  r.number("dt", solver.frameSeconds, kMinFrameSeconds, 1.0);
+  r.count("substeps", solver.substeps, 1, kMaxSubsteps);
   r.number("max_substep", solver.maxSubstepSeconds, 0.0, 1.0, true);
   r.number("damping", solver.damping, 0.0, 1.0);
   r.count("iterations", solver.iterations, 1, 1000);
@@ -210,6 +210,7 @@ void readSolver(Reader& r, Solver& solver) {
   r.number("teleport_distance", solver.teleportMeters, 0.0, 1e6, true);
   r.boolean("guards", solver.guards);
   r.vec3("gravity", solver.gravity);
+  if (r.ok() && !substepGuardError(solver).empty()) r.fail("max_substep", substepGuardError(solver));
 }
 
 void readAnimation(Reader& r, HeadMotion& motion) {

@@ -48,9 +48,13 @@ std::vector<double> column(const std::vector<FrameTimes>& times, double FrameTim
 
 void printSceneLine(const App& app) {
   const hair::Scene& scene = app.scene;
-  std::printf("scene: %u strands, %u particles, %u substeps of %.3f ms, %ux%u, %ux MSAA\n",
-              app.assets.strands.strandCount(), app.assets.strands.particleCount(), scene.solver.substeps,
-              1e3 * scene.solver.frameSeconds / scene.solver.substeps, scene.width, scene.height,
+  uint32_t substeps = hair::effectiveSubsteps(scene.solver);
+  std::string raised = substeps != scene.solver.substeps
+                           ? " (raised from " + std::to_string(scene.solver.substeps) + " by solver.max_substep)"
+                           : "";
+  std::printf("scene: %u strands, %u particles, %u substeps of %.3f ms%s, %ux%u, %ux MSAA\n",
+              app.assets.strands.strandCount(), app.assets.strands.particleCount(), substeps,
+              1e3 * scene.solver.frameSeconds / substeps, raised.c_str(), scene.width, scene.height,
               unsigned(app.renderer.target.samples));
 }
 
