@@ -120,7 +120,7 @@ struct FrameParams {
   float stretchCompliance; // XPBD alpha of the distance constraints (m/N)
   float bendCompliance;    // XPBD alpha of the bending constraints (distance to the particle two ahead)
   float relaxation;        // Jacobi over-relaxation
-  uint pad;
+  uint firstSubstep;       // where this dispatch's substeps start in the frame's head transforms
 };
 
 // Solvers (specialization constant kSpecSolver).

@@ -1,8 +1,10 @@
-// One frame of the simulation for one strand per invocation, every substep in one dispatch. DFTL
-// pipelines the substeps through a single sweep of the strand (simulate_dftl_pipelined.glsl): the
-// strand is read once through texel views of the storage buffers and written once, and its state
-// between substeps stays in variables. PBD and XPBD iterate over the whole strand, so they read it
-// into this invocation's arrays, run the substeps one at a time on them, and write it back.
+// One frame of the simulation for one strand per invocation, every substep in one dispatch (or its
+// substeps in a few dispatches in turn, on a device that caps an invocation's loop passes:
+// recordSimulation in engine/hair/simulation.cpp). DFTL pipelines the substeps through a single
+// sweep of the strand (simulate_dftl_pipelined.glsl): the strand is read once through texel views
+// of the storage buffers and written once, and its state between substeps stays in variables.
+// PBD and XPBD iterate over the whole strand, so they read it into this invocation's arrays, run
+// the substeps one at a time on them, and write it back.
 // On lavapipe each storage-buffer or indexed-array access is a loop over the SIMD lanes, and on a
 // GPU it is memory traffic, so touching the strand once per frame instead of once per substep is
 // most of the speed.
@@ -54,6 +56,10 @@ vec4 spheres[kMaxStages][kColliderCount];
 #endif
 
 layout(push_constant) uniform Push { FrameParams frame; };
+
+// Head space to simulation space at the end of this dispatch's substep s (a frame may take several
+// dispatches: recordSimulation).
+mat4 substepHead(uint s) { return headTransforms[frame.firstSubstep + s]; }
 
 // The strand this invocation simulates, for the whole frame. At least 64 long: Mesa turns the
 // indexing of shorter arrays into select chains, which took lavapipe 15-50 s to compile per
@@ -156,7 +162,7 @@ void placeSpheres(uint row, mat4 head) {
 void substepsInTurn(Strand strand, uint first, uint count, uint from, inout vec2 motion, inout bool teleported,
                     inout bool nonFinite) {
   for (uint s = from; s < frame.substeps; ++s) {
-    mat4 head = headTransforms[s]; // head space to simulation space at the end of substep s
+    mat4 head = substepHead(s);
     placeSpheres(0, head);
     vec3 root = rootPosition(head, strand);
     vec3 rootDirection = rootGrowthDirection(head, strand);
@@ -183,7 +189,7 @@ void main() {
   uint count = min(strand.particleCount, kMaxParticles); // the plan sizes kMaxParticles to the longest
   if (count == 0 || !(frame.gravityDt.w > 0.0)) return; // dt is validated on input; never divide by a bad one
 
-  mat4 lastHead = headTransforms[frame.substeps - 1];
+  mat4 lastHead = substepHead(frame.substeps - 1);
   vec3 rootDirection = rootGrowthDirection(lastHead, strand); // the tangents' fallback at the root
   vec2 motion = vec2(0.0); // realized kinetic energy and max speed of the last substep
   bool teleported = false, nonFinite = false;
@@ -198,7 +204,7 @@ void main() {
         restLength[i] = texelFetch(restLengths, int(first + i)).x;
         if (i + 1u >= count) break;
       }
-      resetToRestPose(first, count, headTransforms[reset]);
+      resetToRestPose(first, count, substepHead(reset));
       teleported = byTeleport;
       nonFinite = !byTeleport;
       motion = vec2(0.0);

@@ -83,10 +83,10 @@ void advanceStage(inout Stage st, uint stage, int i, int count, vec4 before, vec
 void sweepChunk(Strand strand, uint first, int n, uint base, bool firstChunk, bool lastChunk, vec3 tangentFallback,
                 inout uint firstReset, inout bool resetByTeleport, inout vec2 motion) {
   uint running = min(kStages, frame.substeps - base);
-  Stage s0 = beginStage(0, headTransforms[base], strand), s1 = s0, s2 = s0, s3 = s0;
-  if (kStages > 1) s1 = beginStage(1, headTransforms[min(base + 1, frame.substeps - 1)], strand);
-  if (kStages > 2) s2 = beginStage(2, headTransforms[min(base + 2, frame.substeps - 1)], strand);
-  if (kStages > 3) s3 = beginStage(3, headTransforms[min(base + 3, frame.substeps - 1)], strand);
+  Stage s0 = beginStage(0, substepHead(base), strand), s1 = s0, s2 = s0, s3 = s0;
+  if (kStages > 1) s1 = beginStage(1, substepHead(min(base + 1, frame.substeps - 1)), strand);
+  if (kStages > 2) s2 = beginStage(2, substepHead(min(base + 2, frame.substeps - 1)), strand);
+  if (kStages > 3) s3 = beginStage(3, substepHead(min(base + 3, frame.substeps - 1)), strand);
   int lag = int(running - 1); // the last running stage settles particle t - lag at step t
   vec3 previous = vec3(0.0), beforePrevious = vec3(0.0); // the last two final positions
   vec3 fallback = tangentFallback;

@@ -68,6 +68,28 @@ TEST(Cli, HelpListsTheOptionsAndSucceeds) {
   EXPECT_NE(result.output.find("--out PATH"), std::string::npos) << result.output;
 }
 
+// A strand of which one substep is more loop passes than lavapipe lets a shader invocation make
+// (65535, after which it ends every loop silently) is refused there, before anything runs.
+TEST(Cli, AStepLavapipeWouldCutShortIsRefused) {
+  std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/xpbd_1000_iterations.json";
+  std::ofstream(path) << R"({"solver": {"method": "xpbd", "iterations": 1000}})";
+  CommandResult result = runStrands("render --scene '" + path + "' --particles 128 --strands 10 --frames 1 --width 16 "
+                                    "--height 16 --out '" + path + ".png'");
+  if (result.status == 0 && result.output.find("device: llvmpipe") == std::string::npos)
+    GTEST_SKIP() << "not lavapipe: " << result.output;
+  EXPECT_EQ(result.status, 2) << result.output;
+  EXPECT_NE(result.output.find("strands render: xpbd with 1000 iterations, 128 particles per strand and 1 collider "
+                               "takes about 129033 loop passes in one strand's shader invocation for a single "
+                               "substep; llvmpipe"),
+            std::string::npos)
+      << result.output;
+  EXPECT_NE(result.output.find("stops every loop of an invocation after 65535, which would leave the strands "
+                               "half-stepped (61425 are allowed"),
+            std::string::npos)
+      << result.output;
+  EXPECT_FALSE(std::ifstream(path + ".png").good());
+}
+
 // The scene line gives the substeps the frame takes, with the guard's share.
 TEST(Cli, TheSceneLineSaysWhenTheGuardAddsSubsteps) {
   std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/guarded.png";

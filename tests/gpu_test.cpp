@@ -119,6 +119,45 @@ TEST_F(GpuTest, PipelinedSubstepsEqualTheSubstepsOneByOne) {
     }
 }
 
+// llvmpipe ends every loop of a shader invocation after 65535 passes in all, silently, which cut
+// XPBD with 300 iterations short after 13 of 14 substeps (the strand left half-stepped: 3 mm off
+// in the first frame, 0.45 m and 21 mm inside the head after 30). The frame now goes in as many
+// dispatches as the loop-pass count needs (12 substeps and 2 here, on lavapipe), and each
+// frame must be the CPU reference's step in float, the GPU's precision, from the same state:
+// measured 0 (to the bit) on lavapipe, within 1e-6 of the strand length allowed for other
+// devices' rounding, where the double step is 8e-5 m away.
+TEST_F(GpuTest, AFrameBeyondTheDevicesLoopLimitIsStillWhole) {
+  hair::Scene scene = hair::defaultScene();
+  scene.solver.method = hair::SolverMethod::Xpbd;
+  scene.solver.iterations = 300;
+  scene.solver.substeps = 14;
+  hair::StrandSet set = capSet(scene, 64);
+  hair::Simulation simulation = simulationFor(context, scene, set);
+  if (context.loopPassLimit != 0) {
+    EXPECT_EQ(simulation.substepsPerDispatch, 12u);
+  }
+  double worst = 0.0;
+  for (uint64_t frame = 0; frame < 2; ++frame) {
+    hair::BasicReferenceState<float> reference;
+    for (const glm::vec4& p : downloadVec4(context, simulation.positions))
+      reference.positions.push_back(glm::vec3(p));
+    for (const glm::vec4& v : downloadVec4(context, simulation.velocities))
+      reference.velocities.push_back(glm::vec3(v));
+    for (const glm::vec4& t : downloadTangents(context, simulation.tangents))
+      reference.tangents.push_back(glm::vec3(t));
+    std::vector<hair::StepInput> steps = hair::frameSteps(scene, frame);
+    stepOnGpu(context, simulation, steps);
+    for (const hair::StepInput& step : steps)
+      hair::referenceStep(reference, set, step, scene.colliders);
+    std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
+    for (size_t i = 0; i < positions.size(); ++i)
+      worst = std::max(worst, double(glm::length(glm::vec3(positions[i]) - reference.positions[i])));
+  }
+  EXPECT_LE(worst / scene.strands.lengthMeters, 1e-6) << "worst position difference " << worst << " m";
+  std::printf("300 iterations x 14 substeps: worst difference from the float reference %.3g m\n", worst);
+  hair::destroySimulation(context, simulation);
+}
+
 // Whole trajectories: one second of the default scene run independently in float (GPU) and double
 // (CPU). Hair is chaotic (a strand balanced upright at the crown falls whichever way rounding
 // tips it), so the bound is on the distribution: the median particle within 3e-5 of the strand

@@ -5,6 +5,7 @@
 
 #include "../vk/check.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -48,7 +49,59 @@ void createPipeline(const vk::Context& context, const FramePlan& plan, Simulatio
   vkDestroyShaderModule(context.device, shader, nullptr);
 }
 
+// The loop passes (over every loop, nested or not) that one strand's invocation of simulate.comp
+// makes, counted from the shaders' loops: per substep, and once per dispatch. Measured on
+// lavapipe (GpuTest.AFrameBeyondTheDevicesLoopLimitIsStillWhole and the runs in the README): a
+// loop over the colliders with a constant trip count is unrolled, and so costs no pass, up to 32
+// colliders, and not at 64; DFTL's loop over the spheres a particle touches runs at least once, and
+// is counted as four passes (a particle inside four spheres at once) or one per sphere if fewer.
+uint64_t colliderLoopPasses(uint64_t colliders) { return colliders > 32 ? colliders : 0; }
+
+uint64_t loopPassesPerSubstep(const FramePlan& plan) {
+  uint64_t n = plan.maxParticlesPerStrand, colliders = plan.colliderCount, iterations = plan.iterations;
+  uint64_t scan = colliderLoopPasses(colliders);
+  uint64_t reset = n; // resetToRestPose, as if every substep reset the strand
+  if (plan.solver == SolverMethod::Dftl || plan.solver == SolverMethod::Ftl) {
+    // The sweep (counted whole, as if each substep had its own), and per particle nextCollider's
+    // scan, then each sphere found (its pick, a loop of selects, and the next scan).
+    uint64_t found = colliders > 1 ? std::min<uint64_t>(colliders, 4) : 0;
+    uint64_t perParticle = scan + found * (1 + colliderLoopPasses(colliders - 1) + scan);
+    return (n + 4) + n * perParticle + reset + 2 + scan;
+  }
+  // The substep loop, the passes over the strand and the loop over them, and per pass and particle
+  // the spheres (swept in the first pass, pushed out of in every one), placed once.
+  return 1 + reset + iterations * (n - 1) + iterations + scan * (n * (iterations + 1) + 1);
+}
+
+uint64_t loopPassesPerDispatch(const FramePlan& plan) {
+  uint64_t n = plan.maxParticlesPerStrand, scan = colliderLoopPasses(plan.colliderCount);
+  // Reading the strand (and its bending rest lengths, or after a DFTL reset), writing it, its
+  // tangents and its stats (with the spheres), and the spheres placed for them.
+  return n * (7 + scan) + scan + 8;
+}
+
 } // namespace
+
+uint32_t substepsPerDispatch(const vk::Context& context, const FramePlan& plan, std::string& error) {
+  if (!plan.simulate || context.loopPassLimit == 0) return std::max(plan.substeps, 1u);
+  uint64_t budget = context.loopPassLimit / 16 * 15; // a margin for what the count may miss
+  uint64_t fixed = loopPassesPerDispatch(plan), perSubstep = loopPassesPerSubstep(plan);
+  if (fixed + perSubstep > budget) {
+    bool pbd = plan.solver != SolverMethod::Dftl && plan.solver != SolverMethod::Ftl;
+    error = std::string(solverName(plan.solver)) + " with " +
+            (pbd ? std::to_string(plan.iterations) + " iterations, " : std::string()) +
+            std::to_string(plan.maxParticlesPerStrand) + " particles per strand and " +
+            std::to_string(plan.colliderCount) + (plan.colliderCount == 1 ? " collider" : " colliders") +
+            " takes about " + std::to_string(fixed + perSubstep) +
+            " loop passes in one strand's shader invocation for a single substep; " + context.deviceName +
+            " stops every loop of an invocation after " + std::to_string(context.loopPassLimit) +
+            ", which would leave the strands half-stepped (" + std::to_string(budget) +
+            " are allowed, a margin for what the count misses): use fewer " + (pbd ? "iterations, " : "") +
+            "particles per strand or colliders, or another device";
+    return 0;
+  }
+  return uint32_t(std::min<uint64_t>((budget - fixed) / perSubstep, std::max(plan.substeps, 1u)));
+}
 
 Simulation createSimulation(const vk::Context& context, const FramePlan& plan, const StrandSet& set,
                             const std::vector<SphereCollider>& colliders) {
@@ -63,6 +116,8 @@ Simulation createSimulation(const vk::Context& context, const FramePlan& plan, c
   simulation.restPose = planBuffer(context, plan, "rest_pose");
   simulation.headTransforms = planBuffer(context, plan, "head_transforms");
   simulation.maxSubsteps = uint32_t(plan.bufferBytes("head_transforms") / sizeof(glm::mat4));
+  std::string unused; // createApp refuses a plan with no substep per dispatch; a test may still step it
+  simulation.substepsPerDispatch = std::max(substepsPerDispatch(context, plan, unused), 1u);
   simulation.colliders = planBuffer(context, plan, "colliders");
   simulation.stats = planBuffer(context, plan, "stats");
   if (simulation.strands.buffer) {
@@ -167,7 +222,10 @@ void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Sim
   for (uint32_t i = 0; i < 3; ++i)
     writes[writeCount++] = vk::uniformTexelBufferWrite(viewBindings[i], &views[i]);
   context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, simulation.layout, 0, writeCount, writes);
-  // One dispatch for the whole frame: each invocation steps its strand through every substep.
+  // One dispatch for the whole frame, in which each invocation steps its strand through every
+  // substep; or, where the device limits an invocation's loop passes, several in turn, each
+  // stepping the strands through the next substepsPerDispatch substeps (the same arithmetic: a
+  // substep is the same whichever dispatch it is in).
   uint32_t substeps = uint32_t(steps.size());
   gpu::FrameParams params = frameParams(steps.front(), simulation.strandCount, substeps);
   for (const StepInput& step : steps) { // frameSteps varies only the head transform
@@ -177,8 +235,18 @@ void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Sim
       std::abort();
     }
   }
-  vkCmdPushConstants(cmd, simulation.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);
-  vkCmdDispatch(cmd, vk::groupCount(simulation.strandCount, gpu::kSimulateLocalSize), 1, 1);
+  uint32_t perDispatch = std::max(simulation.substepsPerDispatch, 1u);
+  for (uint32_t first = 0; first < substeps; first += perDispatch) {
+    if (first > 0) // the dispatch before wrote the strands this one reads
+      vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
+                        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
+                        VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_SAMPLED_READ_BIT |
+                            VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+    params.firstSubstep = first;
+    params.substeps = std::min(perDispatch, substeps - first);
+    vkCmdPushConstants(cmd, simulation.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);
+    vkCmdDispatch(cmd, vk::groupCount(simulation.strandCount, gpu::kSimulateLocalSize), 1, 1);
+  }
   // The renderer's vertex and geometry shaders, or the compute rasterizer, read positions and tangents.
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
                     VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_GEOMETRY_SHADER_BIT |

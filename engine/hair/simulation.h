@@ -30,7 +30,14 @@ struct Simulation {
   uint32_t strandCount = 0;
   uint32_t particleCount = 0;
   uint32_t maxSubsteps = 0; // the most substeps one recorded frame may have (the head-transform buffer)
+  uint32_t substepsPerDispatch = 0; // a frame's substeps go in dispatches of at most this many
 };
+
+// How many substeps one dispatch may take on this device: all of a frame's, unless the device ends
+// a shader invocation's loops after a number of passes (vk::Context::loopPassLimit, llvmpipe), where
+// it is as many as an upper bound on one strand's loop passes keeps under that. 0, with the reason,
+// when not even one substep fits: the plan would be stepped wrong, so it must be refused.
+uint32_t substepsPerDispatch(const vk::Context& context, const FramePlan& plan, std::string& error);
 
 Simulation createSimulation(const vk::Context& context, const FramePlan& plan, const StrandSet& set,
                             const std::vector<SphereCollider>& colliders);

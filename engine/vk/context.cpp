@@ -214,6 +214,7 @@ bool createDevice(Context& context, const ContextOptions& options, VkSurfaceKHR 
   vkGetPhysicalDeviceProperties2(physical, &properties2);
   context.deviceName = context.properties.deviceName;
   context.driverName = std::string(driver.driverName) + " " + driver.driverInfo;
+  context.loopPassLimit = driver.driverID == VK_DRIVER_ID_MESA_LLVMPIPE ? 65535u : 0u;
   const VkPhysicalDeviceLimits& limits = context.properties.limits;
   context.colorDepthSampleCounts = limits.framebufferColorSampleCounts & limits.framebufferDepthSampleCounts;
 

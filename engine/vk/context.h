@@ -33,6 +33,10 @@ struct Context {
   std::string driverName; // driver name and info, e.g. "llvmpipe (Mesa 22.3.6)"
   VkSampleCountFlags colorDepthSampleCounts = VK_SAMPLE_COUNT_1_BIT; // MSAA counts usable with depth
   bool bufferInt64Atomics = false; // shaderInt64 and shaderBufferInt64Atomics, enabled (compute rasterizer)
+  // llvmpipe (lavapipe) ends every loop of a shader invocation, silently, once that invocation has
+  // made this many loop passes in all loops together (gallivm's LP_MAX_TGSI_LOOP_ITERATIONS,
+  // 65535 in Mesa 22.3); 0 where no such limit is known. The simulation splits its work under it.
+  uint32_t loopPassLimit = 0;
   PFN_vkCmdPushDescriptorSetKHR cmdPushDescriptorSet = nullptr;
 };
 
