@@ -58,6 +58,7 @@ SHARED_CONST kBindingHeadDepth = 11;       // the depth attachment (sampled)
 SHARED_CONST kBindingResolved = 12;        // the RGBA8 resolved image (storage)
 SHARED_CONST kBindingVisibilityIn = 13;    // the same keys as a uniform texel buffer (RG32UI; R32UI in the raster)
 SHARED_CONST kBindingTiles = 14;           // TilesHeader, then uint[tiles] marks, then uint[tiles] listed tiles
+SHARED_CONST kBindingRasterChunks = 15;    // RasterChunksHeader, then uvec4[kRasterChunkCapacity] deferred walks
 
 // Workgroup sizes of the compute rasterizer: one invocation per segment, one workgroup that lists
 // the marked tiles, then a tile of 8 x 8 pixels.
@@ -73,6 +74,17 @@ struct TilesHeader {
   uint listed;      // marked tiles
 };
 SHARED_CONST kTilesHeaderUints = 4;
+
+// Walks the raster pass defers where the device ends a shader invocation's loops after a number of
+// passes (DrawParams::walkBudget, lavapipe): a segment whose walk could run past its share is cut
+// into boxes of the walk's pixels, each walked by an invocation of its own in the chunk pass.
+// A chunk is (segment, u0 | u1 << 16, v0 | v1 << 16, 0) in the walk's axes.
+struct RasterChunksHeader {
+  uint dispatch[3]; // VkDispatchIndirectCommand of the chunk pass (set to 0, 1, 1 every frame)
+  uint count;       // chunks asked for; those past kRasterChunkCapacity were walked in place
+};
+SHARED_CONST kRasterChunksHeaderUints = 4;
+SHARED_CONST kRasterChunkCapacity = 16384;
 
 // The procedural head sphere: a UV sphere of kHeadStacks x kHeadSlices quads.
 SHARED_CONST kHeadStacks = 32;
@@ -149,7 +161,7 @@ struct DrawParams {
   uint width;      // the target in pixels (compute rasterizer)
   uint height;
   uint segmentCount;
-  uint pad;
+  uint walkBudget; // compute rasterizer: loop passes an invocation's walks may take (0: no limit)
 };
 
 // Push constants of the head draw (a procedural sphere; the scale is in the model matrix).

@@ -4,9 +4,11 @@
 // clip-space z / w interpolated across each triangle, as fixed-function rasterization does, and
 // ties go to the lower segment, as the draw's order gives them to the first drawn. It also marks
 // the tiles its walk covers; strands_list.comp.glsl lists them and strands_resolve.comp.glsl
-// shades what is kept there. Lavapipe spends most of a geometry-shader frame
-// setting up and binning 300k sub-pixel triangles; here a segment costs a walk over the few
-// pixels it touches.
+// shades what is kept there. Where the device ends an invocation's loops after a number of passes
+// (DrawParams::walkBudget: lavapipe), a walk that could run past its share is deferred, in boxes,
+// to this shader's other build, the chunk pass (-DCHUNK_PASS), an invocation a box. Lavapipe
+// spends most of a geometry-shader frame setting up and binning 300k sub-pixel triangles; here a
+// segment costs a walk over the few pixels it touches.
 //
 // A sample's key only ever decreases, so before its atomic a sample reads the key's depth half
 // (one 32-bit word a texel, kBindingVisibilityIn) and skips the atomic when its own depth is
@@ -39,6 +41,10 @@ const uint kRunPixels = 32u / kSamples; // pixels whose samples fit one 32-bit m
 layout(std430, binding = kBindingVisibility) buffer Visibility { uint64_t visibility[]; };
 // The same keys as 32-bit words (R32UI): word 2k + 1 is key k's depth half.
 layout(binding = kBindingVisibilityIn) uniform usamplerBuffer visibilityRead;
+layout(std430, binding = kBindingRasterChunks) buffer RasterChunks {
+  RasterChunksHeader header;
+  uvec4 data[]; // kRasterChunkCapacity
+} chunks;
 
 layout(push_constant) uniform Push { DrawParams draw; };
 
@@ -106,7 +112,39 @@ float sampleDepth(Triangle t0, Triangle t1, uvec2 pixel, uint s) {
   return min(depthAt(t0, p), depthAt(t1, p));
 }
 
-void rasterize(uint segment) {
+// An upper bound on the loop passes of a walk over `columns` columns of at most `span` pixels each,
+// and its tile marks over `rows` rows: each column's runs, each run's pixels and atomics.
+float walkPasses(float columns, float span, float rows) {
+  float run = float(kRunPixels), perRun = 1.0 + run * (1.0 + float(kSamples));
+  float marks = (columns / float(kResolveLocalSize) + 2.0) * (rows / float(kResolveLocalSize) + 2.0);
+  return marks + columns * (1.0 + ceil(span / run) * perRun);
+}
+
+#ifndef CHUNK_PASS
+// Defers the walk over columns u0..u1, rows v0..v1 (at most `span` of them a column) to the chunk
+// pass, in boxes that each fit half the walk budget. False, and nothing written, when the chunk
+// list has no room for them: the walk is then done here.
+bool deferWalk(uint segment, int u0, int u1, int v0, int v1, float span) {
+  int rowsPerChunk = 16 * int(kRunPixels);
+  float perColumn = walkPasses(1.0, min(span, float(rowsPerChunk)), float(rowsPerChunk)) - 1.0;
+  int columnsPerChunk = max(1, int(0.5 * float(draw.walkBudget) / perColumn) - 2);
+  uint across = uint((u1 - u0) / columnsPerChunk + 1), down = uint((v1 - v0) / rowsPerChunk + 1);
+  uint first = atomicAdd(chunks.header.count, across * down);
+  if (first + across * down > kRasterChunkCapacity) return false;
+  for (uint k = 0u; k < across * down; ++k) {
+    int cu = u0 + int(k % across) * columnsPerChunk, cv = v0 + int(k / across) * rowsPerChunk;
+    uint cu1 = uint(min(cu + columnsPerChunk - 1, u1)), cv1 = uint(min(cv + rowsPerChunk - 1, v1));
+    chunks.data[first + k] = uvec4(segment, uint(cu) | cu1 << 16, uint(cv) | cv1 << 16, 0u);
+    if (k + 1u >= across * down) break;
+  }
+  atomicMax(chunks.header.dispatch[0], (first + across * down + kRasterLocalSize - 1u) / kRasterLocalSize);
+  return true;
+}
+#endif
+
+// Rasterizes the segment's pixels within `box` (u0, u1, v0, v1 in the walk's axes, inclusive). The
+// raster pass may instead defer a walk longer than its share of the budget (`share`; 0: none).
+void rasterize(uint segment, ivec4 box, uint share) {
   uvec2 particle = segmentParticles(segment);
   vec3 x[2] = vec3[2](particlePosition(particle.x), particlePosition(particle.y));
   vec3 direction = safeNormalize(x[1] - x[0], vec3(0.0, -1.0, 0.0));
@@ -134,11 +172,19 @@ void rasterize(uint segment) {
   vec2 extent = yMajor ? size.yx : size;
   float slope = dq.x != 0.0 ? dq.y / dq.x : 0.0;
   float lineMin = min(q0.x, q1.x), lineMax = max(q0.x, q1.x);
-  int u0 = int(clamp(floor(lineMin - halfExtent.x), 0.0, extent.x));
-  int u1 = int(clamp(floor(lineMax + halfExtent.x), -1.0, extent.x - 1.0));
+  int u0 = max(int(clamp(floor(lineMin - halfExtent.x), 0.0, extent.x)), box.x);
+  int u1 = min(int(clamp(floor(lineMax + halfExtent.x), -1.0, extent.x - 1.0)), box.y);
+  int vLow = max(int(clamp(floor(min(q0.y, q1.y) - halfExtent.y), 0.0, extent.y)), box.z);
+  int vHigh = min(int(clamp(floor(max(q0.y, q1.y) + halfExtent.y), -1.0, extent.y - 1.0)), box.w);
+#ifndef CHUNK_PASS
+  if (share != 0u && u0 <= u1 && vLow <= vHigh) {
+    float rows = float(vHigh - vLow + 1);
+    float span = min(rows, abs(slope) * (1.0 + 2.0 * halfExtent.x) + 2.0 * halfExtent.y + 2.0);
+    if (walkPasses(float(u1 - u0 + 1), span, rows) > float(share) && deferWalk(segment, u0, u1, vLow, vHigh, span))
+      return;
+  }
+#endif
   // Mark the tiles of the walk's bounds (every row's span lies within them) for the resolve.
-  int vLow = int(clamp(floor(min(q0.y, q1.y) - halfExtent.y), 0.0, extent.y));
-  int vHigh = int(clamp(floor(max(q0.y, q1.y) + halfExtent.y), -1.0, extent.y - 1.0));
   uint columns = tileGrid().x;
   int tu1 = u1 / int(kResolveLocalSize), tv1 = vHigh / int(kResolveLocalSize);
   for (int tu = u0 / int(kResolveLocalSize); u0 <= u1 && tu <= tu1; ++tu) {
@@ -154,8 +200,8 @@ void rasterize(uint segment) {
     float a = clamp(float(u) - halfExtent.x, lineMin, lineMax);
     float b = clamp(float(u + 1) + halfExtent.x, lineMin, lineMax);
     float va = q0.y + (a - q0.x) * slope, vb = q0.y + (b - q0.x) * slope;
-    int v0 = int(clamp(floor(min(va, vb) - halfExtent.y), 0.0, extent.y));
-    int v1 = int(clamp(floor(max(va, vb) + halfExtent.y), -1.0, extent.y - 1.0));
+    int v0 = max(int(clamp(floor(min(va, vb) - halfExtent.y), 0.0, extent.y)), box.z);
+    int v1 = min(int(clamp(floor(max(va, vb) + halfExtent.y), -1.0, extent.y - 1.0)), box.w);
     // The column's span in runs of up to kRunPixels pixels: the covered samples nearer than their
     // keys (read first) collect in one mask, and the atomics run for the whole run at once.
     for (int run = v0; run <= v1; run += int(kRunPixels)) {
@@ -188,10 +234,22 @@ void rasterize(uint segment) {
   }
 }
 
+#ifdef CHUNK_PASS
+// The chunk pass: one deferred box a invocation.
 void main() {
-  for (uint segment = gl_GlobalInvocationID.x; segment < draw.segmentCount;
-       segment += gl_NumWorkGroups.x * kRasterLocalSize) {
-    rasterize(segment);
-    if (segment + gl_NumWorkGroups.x * kRasterLocalSize >= draw.segmentCount) break;
+  uint k = gl_GlobalInvocationID.x;
+  if (k >= min(chunks.header.count, kRasterChunkCapacity)) return;
+  uvec4 chunk = chunks.data[k];
+  rasterize(chunk.x, ivec4(chunk.y & 0xFFFFu, chunk.y >> 16, chunk.z & 0xFFFFu, chunk.z >> 16), 0u);
+}
+#else
+void main() {
+  uint stride = gl_NumWorkGroups.x * kRasterLocalSize;
+  // Each invocation's share of the walk budget, over the segments it takes.
+  uint share = draw.walkBudget / max((draw.segmentCount + stride - 1u) / stride, 1u);
+  for (uint segment = gl_GlobalInvocationID.x; segment < draw.segmentCount; segment += stride) {
+    rasterize(segment, ivec4(0, 65535, 0, 65535), share);
+    if (segment + stride >= draw.segmentCount) break;
   }
 }
+#endif

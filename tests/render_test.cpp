@@ -130,6 +130,7 @@ TEST(Render, SintelSceneMatchesTheReferenceImage) {
 struct Tolerance {
   double meanLevels;
   double fractionAbove32;
+  double coverage = 0.002; // of the share of pixels that are not background
 };
 
 void expectComputeMatchesGeometry(hair::Scene scene, Tolerance tolerance, const char* what) {
@@ -145,7 +146,7 @@ void expectComputeMatchesGeometry(hair::Scene scene, Tolerance tolerance, const 
               what, difference.meanLevels, 100.0 * difference.fractionAbove32, difference.maxLevels);
   EXPECT_LT(difference.meanLevels, tolerance.meanLevels) << "see " << actual;
   EXPECT_LT(difference.fractionAbove32, tolerance.fractionAbove32) << "see " << actual;
-  EXPECT_NEAR(coverage(compute), coverage(geometry), 0.002);
+  EXPECT_NEAR(coverage(compute), coverage(geometry), tolerance.coverage);
 }
 
 // Measured on lavapipe: mean 0.83 levels, 0.35% of pixels over 32 (the reference test's tolerance).
@@ -178,6 +179,23 @@ TEST(Render, ComputeRasterizerMatchesTheGeometryShaderWithWideStrands) {
   scene.material.rootWidthMeters *= 20.0;
   scene.material.tipWidthMeters *= 20.0;
   expectComputeMatchesGeometry(scene, {1.0, 0.005}, "wide_strands");
+}
+
+// A close-up of strands ten times the default width: segments hundreds of pixels long and wide,
+// whose walks lavapipe would cut short (it ends a shader invocation's loops after 65535 passes);
+// the raster pass defers them to the chunk pass in boxes. Without that: mean 6.3 levels here (and
+// at 1280x720 with a 20-degree view, 20.4 levels and 29% of pixels over 32, the nearest strand
+// mostly missing). Measured: mean 0.148 levels, none over 32. The dark hair lies near the
+// background test's threshold, so coverage moves by 0.4% with differences of 2 levels.
+TEST(Render, ComputeRasterizerMatchesTheGeometryShaderInACloseUp) {
+  hair::Scene scene = hair::defaultScene();
+  scene.strands.count = 300;
+  scene.material.rootWidthMeters *= 10.0;
+  scene.material.tipWidthMeters *= 10.0;
+  scene.camera.eye = {0.16, -0.06, -0.05};
+  scene.camera.target = {0.0, -0.12, 0.0};
+  scene.camera.fovYDegrees = 8.0;
+  expectComputeMatchesGeometry(scene, {1.0, 0.005, 0.01}, "close_up");
 }
 
 // A camera straight above or below its target looks along the up axis: the view must still be a

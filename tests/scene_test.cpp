@@ -205,10 +205,10 @@ TEST(FramePlan, VertexExpansionHasNoGeometryShader) {
             (std::vector<std::string>{"strands.vert", "strands.geom", "strands.frag"}));
 }
 
-// The compute rasterizer: three dispatches instead of the strand draw, a visibility buffer of one
-// 64-bit key per sample, and a mark and a list entry per 8 x 8 tile; the single-sample resolve where
-// there is no MSAA.
-TEST(FramePlan, ComputeRasterizerHasThreeDispatchesAKeyPerSampleAndTwoWordsPerTile) {
+// The compute rasterizer: four dispatches instead of the strand draw, a visibility buffer of one
+// 64-bit key per sample, a mark and a list entry per 8 x 8 tile, and room for the deferred walks;
+// the single-sample resolve where there is no MSAA.
+TEST(FramePlan, ComputeRasterizerHasFourDispatchesAKeyPerSampleAndTwoWordsPerTile) {
   hair::Scene scene = hair::defaultScene();
   scene.expansion = hair::Expansion::Compute;
   hair::SceneAssets assets;
@@ -220,12 +220,14 @@ TEST(FramePlan, ComputeRasterizerHasThreeDispatchesAKeyPerSampleAndTwoWordsPerTi
   ASSERT_TRUE(plan.pipeline("strands_resolve"));
   EXPECT_EQ(plan.pipeline("strands_resolve")->shaders, std::vector<std::string>{"strands_resolve.comp"});
   EXPECT_EQ(plan.passes.back().pipelines,
-            (std::vector<std::string>{"head_sphere", "strands_raster", "strands_list", "strands_resolve"}));
+            (std::vector<std::string>{"head_sphere", "strands_raster", "strands_raster_chunks", "strands_list",
+                                      "strands_resolve"}));
   EXPECT_EQ(plan.passes.back().drawsPerFrame, 1u);
-  EXPECT_EQ(plan.passes.back().dispatchesPerFrame, 3u);
+  EXPECT_EQ(plan.passes.back().dispatchesPerFrame, 4u);
   EXPECT_EQ(plan.bufferBytes("visibility"), uint64_t(scene.width) * scene.height * 4 * 8);
   // 1280 x 720 is 160 x 90 tiles; a four-word header.
   EXPECT_EQ(plan.bufferBytes("tiles"), (4 + 2 * 160 * 90) * 4u);
+  EXPECT_EQ(plan.bufferBytes("raster_chunks"), (4 + 4 * 16384) * 4u); // a four-word header, 16384 boxes
   hair::FramePlan single = hair::makePlan(scene, assets.strands, assets.headMesh, 1);
   EXPECT_EQ(single.pipeline("strands_resolve")->shaders, std::vector<std::string>{"strands_resolve_single.comp"});
   EXPECT_EQ(single.bufferBytes("visibility"), uint64_t(scene.width) * scene.height * 8);
@@ -233,6 +235,7 @@ TEST(FramePlan, ComputeRasterizerHasThreeDispatchesAKeyPerSampleAndTwoWordsPerTi
   hair::FramePlan geometry = hair::makePlan(scene, assets.strands, assets.headMesh, 4);
   EXPECT_FALSE(geometry.hasBuffer("visibility"));
   EXPECT_FALSE(geometry.hasBuffer("tiles"));
+  EXPECT_FALSE(geometry.hasBuffer("raster_chunks"));
 }
 
 TEST(FramePlan, WithoutMsaaThereIsNoMultisampledImage) {

@@ -79,15 +79,21 @@ void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
     std::pair<std::string, uint32_t> lobe = {"secondary_lobe", plan.secondaryLobe ? 1u : 0u};
     if (plan.expansion == Expansion::Compute) {
       plan.pipelines.push_back({"strands_raster", {"strands_raster.comp"}, {{"samples", samples}}});
+      plan.pipelines.push_back({"strands_raster_chunks", {"strands_raster_chunks.comp"}, {{"samples", samples}}});
       plan.pipelines.push_back({"strands_list", {"strands_list.comp"}, {}});
       plan.pipelines.push_back({"strands_resolve",
                                 {samples > 1 ? "strands_resolve.comp" : "strands_resolve_single.comp"},
                                 {{"samples", samples}, lobe}});
-      pass.pipelines.insert(pass.pipelines.end(), {"strands_raster", "strands_list", "strands_resolve"});
-      pass.dispatchesPerFrame = 3;
+      pass.pipelines.insert(pass.pipelines.end(),
+                            {"strands_raster", "strands_raster_chunks", "strands_list", "strands_resolve"});
+      pass.dispatchesPerFrame = 4;
       plan.buffers.push_back({"visibility", pixels * samples * sizeof(uint64_t)});
       uint64_t tiles = tileCount(scene.width, scene.height);
       plan.buffers.push_back({"tiles", (gpu::kTilesHeaderUints + 2 * tiles) * sizeof(uint32_t)});
+      // Walks deferred where the device caps a shader invocation's loop passes (lavapipe); elsewhere
+      // the list stays empty, and it is small.
+      plan.buffers.push_back({"raster_chunks", gpu::kRasterChunksHeaderUints * sizeof(uint32_t) +
+                                                   gpu::kRasterChunkCapacity * 4 * sizeof(uint32_t)});
     } else {
       std::vector<std::string> shaders = {"strands.vert", "strands.geom", "strands.frag"};
       if (plan.expansion == Expansion::Vertex) shaders = {"strands_quad.vert", "strands.frag"};

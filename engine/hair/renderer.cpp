@@ -82,8 +82,9 @@ VkPipeline createHeadPipeline(const vk::Context& context, const StrandRenderer& 
   return pipeline;
 }
 
-// The compute rasterizer's three pipelines share one layout: the raster pass reads the strands and
-// the keys and writes the keys and the tile marks, the list pass lists the marked tiles, and the
+// The compute rasterizer's four pipelines share one layout: the raster pass reads the strands and
+// the keys and writes the keys, the tile marks and the walks it defers, the chunk pass does those
+// walks, the list pass lists the marked tiles, and the
 // resolve pass reads the strands, the keys, the list, the material, the textures and the head
 // pass's samples, and writes the resolved image.
 void createComputePipelines(const vk::Context& context, const FramePlan& plan, StrandRenderer& renderer) {
@@ -98,6 +99,7 @@ void createComputePipelines(const vk::Context& context, const FramePlan& plan, S
       {gpu::kBindingVisibility, storage, compute},
       {gpu::kBindingVisibilityIn, texels, compute},
       {gpu::kBindingTiles, storage, compute},
+      {gpu::kBindingRasterChunks, storage, compute},
       {gpu::kBindingMaterial, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, compute},
       {gpu::kBindingStrandTexture, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, compute},
       {gpu::kBindingBaseTexture, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, compute},
@@ -115,6 +117,7 @@ void createComputePipelines(const vk::Context& context, const FramePlan& plan, S
     return pipeline;
   };
   renderer.rasterPipeline = create("strands_raster");
+  renderer.chunkPipeline = create("strands_raster_chunks");
   renderer.listPipeline = create("strands_list");
   renderer.resolvePipeline = create("strands_resolve");
 }
@@ -199,6 +202,10 @@ StrandRenderer createRenderer(const vk::Context& context, const FramePlan& plan,
     renderer.tiles = vk::createDeviceBuffer(
         context, plan.bufferBytes("tiles"),
         VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+    renderer.chunks = vk::createDeviceBuffer(
+        context, plan.bufferBytes("raster_chunks"),
+        VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+    renderer.walkBudget = context.loopPassLimit / 4 * 3; // the rest of the invocation's passes: set-up, marks
     renderer.texelViews[0] = vk::createTexelView(context, simulation.positions, VK_FORMAT_R32G32B32A32_SFLOAT);
     renderer.texelViews[1] = vk::createTexelView(context, simulation.tangents, VK_FORMAT_R32_UINT);
     renderer.texelViews[2] = vk::createTexelView(context, renderer.attributes, VK_FORMAT_R32G32_UINT);
@@ -214,6 +221,7 @@ void destroyRenderer(const vk::Context& context, StrandRenderer& renderer) {
   vkDestroyPipeline(context.device, renderer.strandPipeline, nullptr);
   vkDestroyPipeline(context.device, renderer.headPipeline, nullptr);
   vkDestroyPipeline(context.device, renderer.rasterPipeline, nullptr);
+  vkDestroyPipeline(context.device, renderer.chunkPipeline, nullptr);
   vkDestroyPipeline(context.device, renderer.listPipeline, nullptr);
   vkDestroyPipeline(context.device, renderer.resolvePipeline, nullptr);
   vkDestroyPipelineLayout(context.device, renderer.layout, nullptr);
@@ -228,7 +236,7 @@ void destroyRenderer(const vk::Context& context, StrandRenderer& renderer) {
     if (image->image) vk::destroyImage(context, *image);
   for (vk::Buffer* buffer : {&renderer.indices, &renderer.attributes, &renderer.material, &renderer.meshPositions,
                              &renderer.meshNormals, &renderer.meshIndices, &renderer.visibility,
-                             &renderer.tiles})
+                             &renderer.tiles, &renderer.chunks})
     if (buffer->buffer) vk::destroyBuffer(context, *buffer);
   renderer = StrandRenderer{};
 }
@@ -332,6 +340,7 @@ gpu::DrawParams drawParams(const StrandRenderer& renderer, const Scene& scene, c
   draw.width = renderer.target.resolved.extent.width;
   draw.height = renderer.target.resolved.extent.height;
   draw.segmentCount = renderer.indexCount / 2;
+  draw.walkBudget = renderer.walkBudget;
   return draw;
 }
 
@@ -396,13 +405,17 @@ void rasterizeStrands(VkCommandBuffer cmd, const vk::Context& context, const Str
   vkCmdFillBuffer(cmd, renderer.visibility.buffer, 0, VK_WHOLE_SIZE, 0xFFFFFFFFu);
   uint64_t marks = gpu::kTilesHeaderUints + tileCount(draw.width, draw.height); // the header and a mark per tile
   vkCmdFillBuffer(cmd, renderer.tiles.buffer, 0, marks * sizeof(uint32_t), 0u);
+  const uint32_t noChunks[gpu::kRasterChunksHeaderUints] = {0u, 1u, 1u, 0u}; // an empty indirect dispatch
+  vkCmdUpdateBuffer(cmd, renderer.chunks.buffer, 0, sizeof(noChunks), noChunks);
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, compute,
                     readWrite | VK_ACCESS_2_SHADER_SAMPLED_READ_BIT); // the keys are read as texels too
   VkDescriptorBufferInfo keys = {renderer.visibility.buffer, 0, VK_WHOLE_SIZE};
   VkDescriptorBufferInfo tiles = {renderer.tiles.buffer, 0, VK_WHOLE_SIZE};
+  VkDescriptorBufferInfo chunks = {renderer.chunks.buffer, 0, VK_WHOLE_SIZE};
   std::vector<VkWriteDescriptorSet> writes = strandTexelWrites(renderer);
   writes.push_back(vk::storageBufferWrite(gpu::kBindingVisibility, &keys));
   writes.push_back(vk::storageBufferWrite(gpu::kBindingTiles, &tiles));
+  writes.push_back(vk::storageBufferWrite(gpu::kBindingRasterChunks, &chunks));
   writes.push_back(vk::uniformTexelBufferWrite(gpu::kBindingVisibilityIn, &renderer.texelViews[5])); // keys' words
   context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.computeLayout, 0, uint32_t(writes.size()),
                                writes.data());
@@ -412,6 +425,11 @@ void rasterizeStrands(VkCommandBuffer cmd, const vk::Context& context, const Str
   uint32_t groups = std::min(vk::groupCount(draw.segmentCount, gpu::kRasterLocalSize),
                              context.properties.limits.maxComputeWorkGroupCount[0]);
   vkCmdDispatch(cmd, groups, 1, 1);
+  // The walks the raster pass deferred (none unless the device caps an invocation's loop passes).
+  vk::memoryBarrier(cmd, compute, readWrite, compute | VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT,
+                    readWrite | VK_ACCESS_2_SHADER_SAMPLED_READ_BIT | VK_ACCESS_2_INDIRECT_COMMAND_READ_BIT);
+  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.chunkPipeline);
+  vkCmdDispatchIndirect(cmd, renderer.chunks.buffer, 0);
   vk::memoryBarrier(cmd, compute, readWrite, compute, readWrite);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.listPipeline);
   vkCmdDispatch(cmd, 1, 1, 1);

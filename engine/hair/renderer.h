@@ -33,10 +33,13 @@ struct StrandRenderer {
   VkDescriptorSetLayout computeSetLayout = VK_NULL_HANDLE; // the compute rasterizer's three pipelines
   VkPipelineLayout computeLayout = VK_NULL_HANDLE;
   VkPipeline rasterPipeline = VK_NULL_HANDLE;
+  VkPipeline chunkPipeline = VK_NULL_HANDLE; // the raster pass's deferred walks
   VkPipeline listPipeline = VK_NULL_HANDLE;
   VkPipeline resolvePipeline = VK_NULL_HANDLE;
   vk::Buffer visibility; // a 64-bit key per sample, cleared every frame
   vk::Buffer tiles;      // the tiles the raster pass marks (shared.h TilesHeader), cleared every frame
+  vk::Buffer chunks;     // the walks it defers (shared.h RasterChunksHeader), emptied every frame
+  uint32_t walkBudget = 0; // DrawParams::walkBudget: 3/4 of the device's loop-pass limit, or 0
   // Texel views the compute rasterizer reads through: positions, tangents, attributes, segment
   // indices, the visibility keys (RG32UI, for the resolve) and their 32-bit words (R32UI, for the
   // raster pass's depth reads: one channel is one gather on llvmpipe).
