@@ -139,6 +139,20 @@ TEST(Cli, BenchWritesMedianAndP95PerPass) {
   EXPECT_LT(diagnostics["energy_ratio"].get<double>(), 1.05); // DFTL does not create energy
 }
 
+// A static scene (no gravity, no head motion) has no simulation pass, so no diagnostics: the bench
+// says so, and its JSON holds null, where it printed zeros and an energy ratio of NaN.
+TEST(Cli, BenchDiagnosticsOfAStaticSceneAreNone) {
+  std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/static.json", out = path + ".bench.json";
+  std::ofstream(path) << R"({"solver": {"gravity": [0, 0, 0]}, "animation": {"type": "none"}})";
+  CommandResult result = runStrands("bench --diagnostics --frames 2 --warmup 0 --strands 10 --width 32 --height 32 "
+                                    "--scene '" + path + "' --json '" + out + "'");
+  ASSERT_EQ(result.status, 0) << result.output;
+  EXPECT_NE(result.output.find("diagnostics: none, the scene is static"), std::string::npos) << result.output;
+  EXPECT_EQ(result.output.find("nan"), std::string::npos) << result.output;
+  std::ifstream file(out);
+  EXPECT_TRUE(nlohmann::json::parse(file)["diagnostics"].is_null());
+}
+
 // The CPU baseline times the same step (the reference, in float as on the GPU) on one thread and on
 // all of them, and the same frames as the GPU: after the warm-up frame, from frame 1.
 TEST(Cli, BenchTimesTheCpuBaseline) {

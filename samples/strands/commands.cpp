@@ -92,14 +92,23 @@ nlohmann::json diagnosticsJson(const std::vector<FrameTimes>& times) {
     if (std::isnan(first)) first = d.energy;
     last = d.energy;
   }
-  std::printf("diagnostics: max stretch %.3g, max penetration %.3g mm (%llu particles), E/E0 %.4f, max speed %.3g m/s, "
+  if (std::isnan(first)) { // no frame was simulated
+    std::printf("diagnostics: none, the scene is static (no gravity and no head motion, or solver.simulate false)\n");
+    return nullptr;
+  }
+  // The energy is measured from its floor (every strand hanging straight down at rest), so it is
+  // never negative; a first frame with none (no gravity, at rest) has no ratio.
+  bool ratio = first > 0.0 && std::isfinite(first) && std::isfinite(last);
+  char energy[64] = "E/E0 - (no energy at the first frame)";
+  if (ratio) std::snprintf(energy, sizeof(energy), "E/E0 %.4f", last / first);
+  std::printf("diagnostics: max stretch %.3g, max penetration %.3g mm (%llu particles), %s, max speed %.3g m/s, "
               "resets %llu NaN + %llu teleport\n",
-              worst.maxStretch, 1e3 * worst.maxPenetration, (unsigned long long)worst.penetrating, last / first,
+              worst.maxStretch, 1e3 * worst.maxPenetration, (unsigned long long)worst.penetrating, energy,
               worst.maxSpeed, (unsigned long long)worst.nonFiniteResets, (unsigned long long)worst.teleportResets);
   return {{"max_stretch", worst.maxStretch},
           {"max_penetration_m", worst.maxPenetration},
           {"max_penetrating_particles", worst.penetrating},
-          {"energy_ratio", last / first},
+          {"energy_ratio", ratio ? nlohmann::json(last / first) : nlohmann::json(nullptr)},
           {"max_speed_m_s", worst.maxSpeed},
           {"nan_resets", worst.nonFiniteResets},
           {"teleport_resets", worst.teleportResets}};
