@@ -35,6 +35,9 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
   expectUsageError("bench --frames 99999999999999999999",
                    "strands bench: --frames: must be at most 10000000 (got '99999999999999999999')");
   expectUsageError("bench --width 8", "strands bench: --width: must be an integer from 16 to 16384 (got '8')");
+  expectUsageError("bench --sweep --strands 10", "strands bench: --strands: --sweep sets the scene, the strand and "
+                                                 "particle counts, the image sizes, the paths and the warm-up");
+  expectUsageError("bench --sweep --scene '" STRANDS_SCENE_DIR "/sintel.json'", "strands bench: --scene: --sweep sets");
   expectUsageError("render --damping 1.5", "strands render: --damping: must be at least 0 and at most 1 (got '1.5')");
   expectUsageError("render --dt 0", "strands render: --dt: must be at least 1e-06 and at most 1 (got '0')");
   expectUsageError("render --dt 1e-300", "strands render: --dt: must be at least 1e-06 and at most 1 (got '1e-300')");

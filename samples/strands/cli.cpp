@@ -4,6 +4,7 @@
 
 #include "hair/scene_file.h"
 
+#include <algorithm>
 #include <charconv>
 #include <cmath>
 #include <functional>
@@ -211,8 +212,10 @@ Parse parseOptions(int argc, char** argv, Options& options, std::string& message
         return Parse::Error;
       }
     }
+  std::vector<std::string> given;
   for (int i = 2; i < argc; ++i) {
     std::string argument = argv[i];
+    given.push_back(argument);
     if (argument == "--help" || argument == "-h") {
       message = commandUsage(command);
       return Parse::Help;
@@ -241,6 +244,13 @@ Parse parseOptions(int argc, char** argv, Options& options, std::string& message
       return Parse::Error;
     }
   }
+  // The sweep is the standard benchmark of the built-in scene: it sets these itself, row by row.
+  for (const char* name : {"--scene", "--strands", "--particles", "--width", "--height", "--expansion", "--warmup"})
+    if (options.sweep && std::find(given.begin(), given.end(), name) != given.end()) {
+      message = prefix + name + ": --sweep sets the scene, the strand and particle counts, the image sizes, the "
+                "paths and the warm-up of each row itself (run `strands bench` without --sweep to time one)";
+      return Parse::Error;
+    }
   uint64_t particles = uint64_t(options.scene.strands.count) * options.scene.strands.particlesPerStrand;
   if (particles > kMaxParticles) {
     message = prefix + "--strands x --particles: " + std::to_string(particles) +
