@@ -184,6 +184,10 @@ TEST(Cli, BenchSweepWritesTheStableJson) {
   EXPECT_FALSE(sweep["device"].get<std::string>().empty());
   EXPECT_FALSE(sweep["driver"].get<std::string>().empty());
   EXPECT_GT(sweep["bandwidth_probe_bytes_per_second"].get<double>(), 1e8);
+  // The settings every row shares: the built-in scene's solver, and the MSAA asked for.
+  EXPECT_EQ(sweep["scene"]["solver"]["method"], "dftl");
+  EXPECT_EQ(sweep["scene"]["solver"]["substeps"], 4);
+  EXPECT_EQ(sweep["scene"]["output"]["msaa"], 4);
   ASSERT_EQ(sweep["simulation"].size(), 4u);
   for (const auto& row : sweep["simulation"]) {
     for (const char* key : {"strands", "particles_per_strand", "median_ms", "p95_ms", "particles_per_second",

@@ -199,6 +199,9 @@ int runSweep(const Options& options) {
   nlohmann::json result = {{"device", context.deviceName},
                            {"driver", context.driverName},
                            {"bandwidth_probe_bytes_per_second", bandwidth},
+                           // What every row shares (the built-in scene, with the solver and output
+                           // flags given); each row then sets its counts, size and path.
+                           {"scene", hair::sceneToJson(options.scene)},
                            {"simulation", nlohmann::json::array()},
                            {"rendering", nlohmann::json::array()}};
   std::printf("device: %s (%s)\nbandwidth probe (256 MiB copy): %.2f GB/s\n", context.deviceName.c_str(),
