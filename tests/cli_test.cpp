@@ -124,6 +124,11 @@ TEST(Cli, BenchWritesMedianAndP95PerPass) {
   EXPECT_FALSE(json["driver"].get<std::string>().empty());
   EXPECT_EQ(json["strands"], 300);
   EXPECT_EQ(json["particles"], 300 * 16);
+  EXPECT_EQ(json["substeps"], 4);
+  EXPECT_EQ(json["scene"]["solver"]["method"], "dftl");
+  EXPECT_EQ(json["scene"]["strands"]["count"], 300);
+  EXPECT_EQ(json["scene"]["output"]["expansion"], json["expansion"]);
+  EXPECT_NE(json["expansion"], "auto"); // the path the run took
   for (const char* pass : {"simulation", "rendering"}) {
     double median = json["passes"][pass]["median_ms"], p95 = json["passes"][pass]["p95_ms"];
     EXPECT_GT(median, 0.0) << pass;

@@ -4,6 +4,8 @@
 #include "app.h"
 #include "stats.h"
 
+#include "hair/scene_file.h"
+
 #include "vk/image_file.h"
 
 #include <nlohmann/json.hpp>
@@ -185,11 +187,13 @@ int runBench(const Options& options) {
   result["driver"] = app.context.driverName;
   result["strands"] = app.assets.strands.strandCount();
   result["particles"] = app.assets.strands.particleCount();
-  result["substeps"] = app.scene.solver.substeps;
+  result["substeps"] = hair::effectiveSubsteps(app.scene.solver); // what each frame takes, the guard's included
   result["frame_seconds"] = app.scene.solver.frameSeconds;
   result["width"] = app.scene.width;
   result["height"] = app.scene.height;
   result["msaa_samples"] = unsigned(app.renderer.target.samples);
+  result["expansion"] = hair::expansionName(app.plan.expansion);
+  result["scene"] = hair::sceneToJson(app.scene); // every setting, the expansion as resolved
   result["warmup_frames"] = options.warmup;
   result["frames"] = frames;
   std::printf("%-12s %10s %10s\n", "pass", "median ms", "p95 ms");
