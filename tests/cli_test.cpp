@@ -103,12 +103,23 @@ TEST(Cli, TheSceneLineSaysWhenTheGuardAddsSubsteps) {
       << result.output;
 }
 
+// An output that cannot be written is refused before the run (status 2), and nothing is written.
 TEST(Cli, AFailedWriteLeavesNoFile) {
   std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/no-such-dir/out.png";
   CommandResult result = runStrands("render --frames 2 --strands 10 --width 64 --height 64 --out '" + path + "'");
-  EXPECT_EQ(result.status, 1) << result.output;
-  EXPECT_NE(result.output.find(path + ": cannot write"), std::string::npos) << result.output;
+  EXPECT_EQ(result.status, 2) << result.output;
+  EXPECT_NE(result.output.find(path + ": cannot write (No such file or directory)"), std::string::npos)
+      << result.output;
+  EXPECT_EQ(result.output.find("device:"), std::string::npos) << "refused before the run: " << result.output;
   EXPECT_FALSE(std::ifstream(path).good());
+  std::string json = std::string(STRANDS_TEST_OUTPUT_DIR) + "/no-such-dir/bench.json";
+  result = runStrands("bench --frames 2 --json '" + json + "'");
+  EXPECT_EQ(result.status, 2) << result.output;
+  EXPECT_NE(result.output.find(json + ": cannot write (No such file or directory)"), std::string::npos)
+      << result.output;
+  result = runStrands("render --frames 2 --out '" STRANDS_TEST_OUTPUT_DIR "'"); // a folder
+  EXPECT_EQ(result.status, 2) << result.output;
+  EXPECT_NE(result.output.find(": cannot write (Is a directory)"), std::string::npos) << result.output;
 }
 
 TEST(Cli, BenchWritesMedianAndP95PerPass) {

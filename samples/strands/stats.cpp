@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <sys/stat.h>
 #include <unistd.h>
 
 namespace app {
@@ -31,6 +32,16 @@ bool writeFileAtomic(const std::string& path, const std::string& content, std::s
     std::remove(temporary.c_str());
   }
   return ok;
+}
+
+std::string whyUnwritable(const std::string& path) {
+  size_t slash = path.find_last_of('/');
+  std::string folder = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
+  if (access(folder.c_str(), W_OK | X_OK) != 0)
+    return path + ": cannot write (" + std::strerror(errno) + ")";
+  struct stat info;
+  if (stat(path.c_str(), &info) == 0 && S_ISDIR(info.st_mode)) return path + ": cannot write (" + std::strerror(EISDIR) + ")";
+  return "";
 }
 
 } // namespace app

@@ -12,4 +12,8 @@ inline double median(const std::vector<double>& samples) { return quantile(sampl
 // Writes `content` to `path` through a temporary file renamed into place: never half-written.
 bool writeFileAtomic(const std::string& path, const std::string& content, std::string& error);
 
+// Why `path` could not be written ("" when it could: its folder exists and may be written, and it
+// is not a folder itself), in writeFileAtomic's words, so a run can refuse before it starts.
+std::string whyUnwritable(const std::string& path);
+
 } // namespace app
