@@ -110,10 +110,14 @@ TEST(Cli, AFailedWriteLeavesNoFile) {
   EXPECT_EQ(result.status, 2) << result.output;
   EXPECT_NE(result.output.find(path + ": cannot write (No such file or directory)"), std::string::npos)
       << result.output;
-  EXPECT_EQ(result.output.find("device:"), std::string::npos) << "refused before the run: " << result.output;
+  EXPECT_EQ(result.output.find("simulation:"), std::string::npos) << "refused before the run: " << result.output;
   EXPECT_FALSE(std::ifstream(path).good());
   std::string json = std::string(STRANDS_TEST_OUTPUT_DIR) + "/no-such-dir/bench.json";
   result = runStrands("bench --frames 2 --json '" + json + "'");
+  EXPECT_EQ(result.status, 2) << result.output;
+  EXPECT_NE(result.output.find(json + ": cannot write (No such file or directory)"), std::string::npos)
+      << result.output;
+  result = runStrands("bench --sweep --quick --json '" + json + "'");
   EXPECT_EQ(result.status, 2) << result.output;
   EXPECT_NE(result.output.find(json + ": cannot write (No such file or directory)"), std::string::npos)
       << result.output;

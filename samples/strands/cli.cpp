@@ -2,8 +2,6 @@
 // what it sets. Values are parsed strictly (the whole text, finite numbers, stated ranges).
 #include "cli.h"
 
-#include "stats.h"
-
 #include "hair/scene_file.h"
 
 #include <algorithm>
@@ -261,12 +259,6 @@ Parse parseOptions(int argc, char** argv, Options& options, std::string& message
   }
   if (std::string error = hair::substepGuardError(options.scene.solver); !error.empty()) {
     message = prefix + "--dt, --gravity: " + error + " (solver.max_substep)";
-    return Parse::Error;
-  }
-  // An output that cannot be written is found now, not after the run.
-  std::string output = command == "render" ? options.out : command == "bench" ? options.json : "";
-  if (std::string error = output.empty() ? "" : whyUnwritable(output); !error.empty()) {
-    message = prefix + error;
     return Parse::Error;
   }
   return Parse::Run;

@@ -9,6 +9,7 @@
 #include "vk/image_file.h"
 
 #include <nlohmann/json.hpp>
+#include <sys/stat.h>
 
 #include <cmath>
 #include <cstdio>
@@ -25,6 +26,13 @@ int startApp(App& app, const AppOptions& options, const std::string& command) {
   std::fprintf(stderr, "strands %s: %s\n", command.c_str(), error.c_str());
   destroyApp(app);
   return created == Created::BadInput ? kExitUsage : kExitFailure;
+}
+
+int refuseUnwritable(const std::string& path, const std::string& command) {
+  std::string error = path.empty() ? "" : whyUnwritable(path);
+  if (error.empty()) return -1;
+  std::fprintf(stderr, "strands %s: %s\n", command.c_str(), error.c_str());
+  return kExitUsage;
 }
 
 int validationStatus(const Options& options, const std::string& command) {
@@ -124,6 +132,11 @@ int runRender(const Options& options) {
   appOptions.context = options.context;
   appOptions.scene = options.scene;
   if (int status = startApp(app, appOptions, "render"); status >= 0) return status;
+  if (options.out == Options{}.out) mkdir("out", 0777); // the default's folder, as `make run` makes it
+  if (int status = refuseUnwritable(options.out, "render"); status >= 0) { // before the frames run
+    destroyApp(app);
+    return status;
+  }
   printSceneLine(app);
   uint32_t frames = options.frames ? options.frames : 90;
   vk::Rgba8Image image = renderOffscreen(app, frames);
@@ -170,6 +183,10 @@ int runBench(const Options& options) {
   appOptions.scene = options.scene;
   appOptions.diagnostics = options.diagnostics;
   if (int status = startApp(app, appOptions, "bench"); status >= 0) return status;
+  if (int status = refuseUnwritable(options.json, "bench"); status >= 0) { // before the frames run
+    destroyApp(app);
+    return status;
+  }
   printSceneLine(app);
   uint32_t frames = options.frames ? options.frames : 120;
   // With --cpu-baseline, the first (up to) 10 measured frames alternate with a CPU frame on one

@@ -13,6 +13,8 @@ int runPlan(const Options& options);
 struct App;
 struct AppOptions;
 int startApp(App& app, const AppOptions& options, const std::string& command);
+// Prints why `path` (if any) cannot be written and returns kExitUsage; -1 when it can.
+int refuseUnwritable(const std::string& path, const std::string& command);
 // Prints the validation count and returns kExitFailure if any message was reported under --validate.
 int validationStatus(const Options& options, const std::string& command);
 

@@ -195,6 +195,10 @@ int runSweep(const Options& options) {
     vk::destroyContext(context);
     return options.context.deviceIndex >= 0 ? kExitUsage : kExitFailure;
   }
+  if (int status = refuseUnwritable(options.json, "bench"); status >= 0) { // before the rows run
+    vk::destroyContext(context);
+    return status;
+  }
   double bandwidth = probeBandwidthBytesPerSecond(context);
   nlohmann::json result = {{"device", context.deviceName},
                            {"driver", context.driverName},
