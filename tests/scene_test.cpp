@@ -2,6 +2,7 @@
 // and the plan holds exactly what each scene needs.
 #include "support.h"
 
+#include "app.h"
 #include "hair/assets.h"
 #include "hair/plan.h"
 #include "hair/scene_file.h"
@@ -236,6 +237,30 @@ TEST(FramePlan, ComputeRasterizerHasFourDispatchesAKeyPerSampleAndTwoWordsPerTil
   EXPECT_FALSE(geometry.hasBuffer("visibility"));
   EXPECT_FALSE(geometry.hasBuffer("tiles"));
   EXPECT_FALSE(geometry.hasBuffer("raster_chunks"));
+}
+
+// A device's limits as some GPUs report them (65535 workgroups a dispatch row, the spec's minimum,
+// with memory to spare): a scene of more strands than one row of the simulation's workgroups
+// covers is refused, and one that fits is not.
+TEST(FramePlan, AScenePastTheDevicesDispatchLimitIsRefused) {
+  vk::Context context;
+  context.properties.limits.maxComputeWorkGroupCount[0] = 65535;
+  context.properties.limits.maxStorageBufferRange = 0xFFFFFFFFu;
+  context.properties.limits.maxTexelBufferElements = 0xFFFFFFFFu;
+  context.memory.memoryHeapCount = 1;
+  context.memory.memoryHeaps[0] = {uint64_t(1) << 40, VK_MEMORY_HEAP_DEVICE_LOCAL_BIT};
+  hair::FramePlan plan;
+  plan.simulate = true;
+  plan.strandCount = 5000000;
+  std::string error;
+  EXPECT_FALSE(app::fitsDevice(context, plan, error));
+  EXPECT_EQ(error, "the scene has 5000000 strands, 78125 workgroups of 64, more than the device dispatches at once "
+                   "(65535)");
+  plan.strandCount = 65535 * 64;
+  EXPECT_TRUE(app::fitsDevice(context, plan, error)) << error;
+  plan.strandCount = 5000000;
+  plan.simulate = false; // a static scene dispatches no simulation
+  EXPECT_TRUE(app::fitsDevice(context, plan, error)) << error;
 }
 
 TEST(FramePlan, WithoutMsaaThereIsNoMultisampledImage) {

@@ -119,8 +119,8 @@ void recordPresentBlit(VkCommandBuffer cmd, const App& app, const FrameRequest& 
                    VK_ACCESS_2_TRANSFER_WRITE_BIT, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_NONE);
 }
 
-// Whether the plan's buffers and images fit the device, so that an oversized scene is a clear
-// error rather than a failed allocation.
+} // namespace
+
 bool fitsDevice(const vk::Context& context, const hair::FramePlan& plan, std::string& error) {
   VkDeviceSize heap = 0;
   for (uint32_t i = 0; i < context.memory.memoryHeapCount; ++i)
@@ -149,6 +149,14 @@ bool fitsDevice(const vk::Context& context, const hair::FramePlan& plan, std::st
             " particles, more than the device's largest texel buffer (" + std::to_string(texels) + " elements)";
     return false;
   }
+  // The simulation dispatches one invocation per strand, in one row of workgroups.
+  uint64_t groups = (uint64_t(plan.strandCount) + gpu::kSimulateLocalSize - 1) / gpu::kSimulateLocalSize;
+  if (plan.simulate && groups > context.properties.limits.maxComputeWorkGroupCount[0]) {
+    error = "the scene has " + std::to_string(plan.strandCount) + " strands, " + std::to_string(groups) +
+            " workgroups of " + std::to_string(gpu::kSimulateLocalSize) + ", more than the device dispatches at once (" +
+            std::to_string(context.properties.limits.maxComputeWorkGroupCount[0]) + ")";
+    return false;
+  }
   for (const hair::BufferPlan& image : plan.images)
     total += image.bytes;
   if (total > heap / 10 * 9) {
@@ -158,8 +166,6 @@ bool fitsDevice(const vk::Context& context, const hair::FramePlan& plan, std::st
   }
   return true;
 }
-
-} // namespace
 
 Created createApp(App& app, const AppOptions& options, std::string& error) {
   app.scene = options.scene;

@@ -76,6 +76,10 @@ struct AppOptions {
   std::function<VkSurfaceKHR(VkInstance)> createSurface;
 };
 
+// Whether the plan's buffers, images and dispatches fit the device, so that an oversized scene is a
+// clear error rather than a failed allocation or an invalid dispatch.
+bool fitsDevice(const vk::Context& context, const hair::FramePlan& plan, std::string& error);
+
 enum class Created { Ok, BadInput, Failed };
 // BadInput: the scene's assets or the --device choice were wrong (exit status 2).
 Created createApp(App& app, const AppOptions& options, std::string& error);
