@@ -111,7 +111,9 @@ const std::vector<Flag>& flags() {
       {"--length", "view render bench plan", "M", "strand length in metres (default 0.24)",
        [](Options& o, const std::string& v) { return parseNumber(v, 0.0, 100.0, true, o.scene.strands.lengthMeters); }},
       {"--dt", "view render bench plan", "S", "frame time step in seconds (default 1/60)",
-       [](Options& o, const std::string& v) { return parseNumber(v, hair::kMinFrameSeconds, 1.0, false, o.scene.solver.frameSeconds); }},
+       [](Options& o, const std::string& v) {
+         return parseNumber(v, hair::kMinFrameSeconds, 1.0, false, o.scene.solver.frameSeconds);
+       }},
       {"--substeps", "view render bench plan", "N", "substeps per frame (default 4)",
        [](Options& o, const std::string& v) { return parseCount(v, 1, hair::kMaxSubsteps, o.scene.solver.substeps); }},
       {"--damping", "view render bench plan", "S", "DFTL s_damping from 0 (plain FTL) to 1 (default 0.9)",
