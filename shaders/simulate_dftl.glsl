@@ -32,15 +32,22 @@ uint nextCollider(uint row, vec3 old, vec3 q, uint from) {
 // kept. `predicted` is the prediction, for the DFTL correction q - predicted.
 //
 // llvmpipe runs an `if` body whether or not a lane takes it, so a loop over the spheres would run
-// every sphere's collision for every particle. With more than one sphere, the loop below runs
-// collideParticle only on the spheres nextCollider finds, in order, as often as the lane of the
-// SIMD group with the most of them needs: once where no particle touches two. With one sphere
-// there is nothing to skip, and the tests would cost more than they save.
+// every sphere's collision for every particle. With 2 to kFoundSpheresMax spheres, the loop below
+// runs collideParticle only on the spheres nextCollider finds, in order, as often as the lane of
+// the SIMD group with the most of them needs: once where no particle touches two. With one sphere
+// there is nothing to skip, and the tests would cost more than they save. With more than 32, where
+// Mesa 22.3.6 no longer unrolls nextCollider's loop, lavapipe ran that loop wrong (a frame 12 mm
+// off the reference with 33 spheres, 32 of them far away; every sphere in turn is right), so past
+// kFoundSpheresMax every sphere is collided with in turn, as the CPU reference does.
+const uint kFoundSpheresMax = 16u;
 vec3 settleParticle(vec3 leader, vec3 old, vec3 v, float len, vec3 direction, uint row, out vec3 predicted) {
   predicted = predictPosition(old, v);
   vec3 q = leader + len * safeNormalize(predicted - leader, direction);
 #ifdef COLLIDERS
-  if (kColliderCount == 1u) return collideParticle(leader, old, q, len, direction, spheres[row][0]);
+  if (kColliderCount == 1u || kColliderCount > kFoundSpheresMax) {
+    for (uint c = 0u; c < kColliderCount; ++c) q = collideParticle(leader, old, q, len, direction, spheres[row][c]);
+    return q;
+  }
   for (uint c = nextCollider(row, old, q, 0u); c < kColliderCount;) {
     vec4 sphere = spheres[row][0];
     for (uint k = 1u; k < kColliderCount; ++k) sphere = k == c ? spheres[row][k] : sphere; // selects

@@ -23,17 +23,21 @@ void addShoulders(hair::Scene& scene) {
 // lavapipe: 2.4e-7 m for DFTL), tangents to 5e-3 (a strand folded on itself makes the central
 // difference short and its direction ill-conditioned; measured 1.3e-3). DFTL also runs with
 // three more spheres under the head (addShoulders), as DFTL's collision skips the spheres a
-// particle does not touch and must still resolve the others in order.
+// particle does not touch and must still resolve the others in order; and with 29 more far away
+// (33 in all), past the 32 up to which Mesa unrolls the loops over spheres, where lavapipe ran the
+// skipping wrong (12 mm off in frame 3) and every sphere is now taken in turn.
 struct SolverCase {
   const char* name;
   hair::SolverMethod method;
   uint32_t iterations;
   bool bending;
   bool shoulders = false;
+  uint32_t farSpheres = 0; // spheres that no strand reaches
 };
 
 const SolverCase kSolverCases[] = {{"dftl", hair::SolverMethod::Dftl, 1, false},
                                    {"dftl_four_colliders", hair::SolverMethod::Dftl, 1, false, true},
+                                   {"dftl_33_colliders", hair::SolverMethod::Dftl, 1, false, true, 29},
                                    {"ftl", hair::SolverMethod::Ftl, 1, false},
                                    {"pbd_gauss_seidel", hair::SolverMethod::PbdGaussSeidel, 2, true},
                                    {"pbd_jacobi", hair::SolverMethod::PbdJacobi, 4, false},
@@ -49,6 +53,7 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
     scene.solver.relaxation = solver.method == hair::SolverMethod::PbdJacobi ? 1.5 : 1.0;
     scene.solver.dampingPerSecond = 1.5; // the explicit damping is mirrored too
     if (solver.shoulders) addShoulders(scene);
+    for (uint32_t i = 0; i < solver.farSpheres; ++i) scene.colliders.push_back({{10.0 + i, 10.0, 10.0}, 0.01});
     hair::StrandSet set = capSet(scene, 128);
     hair::Simulation simulation = simulationFor(context, scene, set);
     double worstPosition = 0.0, worstTangent = 0.0;

@@ -53,8 +53,9 @@ void createPipeline(const vk::Context& context, const FramePlan& plan, Simulatio
 // makes, counted from the shaders' loops: per substep, and once per dispatch. Measured on
 // lavapipe (GpuTest.AFrameBeyondTheDevicesLoopLimitIsStillWhole and the runs in the README): a
 // loop over the colliders with a constant trip count is unrolled, and so costs no pass, up to 32
-// colliders, and not at 64; DFTL's loop over the spheres a particle touches runs at least once, and
-// is counted as four passes (a particle inside four spheres at once) or one per sphere if fewer.
+// colliders, and not at 33; DFTL's loop over the spheres a particle touches (2 to 16 spheres:
+// simulate_dftl.glsl) runs at least once, and is counted as four passes (a particle inside four
+// spheres at once) or one per sphere if fewer.
 uint64_t colliderLoopPasses(uint64_t colliders) { return colliders > 32 ? colliders : 0; }
 
 uint64_t loopPassesPerSubstep(const FramePlan& plan) {
@@ -62,10 +63,9 @@ uint64_t loopPassesPerSubstep(const FramePlan& plan) {
   uint64_t scan = colliderLoopPasses(colliders);
   uint64_t reset = n; // resetToRestPose, as if every substep reset the strand
   if (plan.solver == SolverMethod::Dftl || plan.solver == SolverMethod::Ftl) {
-    // The sweep (counted whole, as if each substep had its own), and per particle nextCollider's
-    // scan, then each sphere found (its pick, a loop of selects, and the next scan).
-    uint64_t found = colliders > 1 ? std::min<uint64_t>(colliders, 4) : 0;
-    uint64_t perParticle = scan + found * (1 + colliderLoopPasses(colliders - 1) + scan);
+    // The sweep (counted whole, as if each substep had its own), and per particle the loop over
+    // the spheres it touches (its scans and picks unrolled), or over every sphere past 16.
+    uint64_t perParticle = colliders > 16 ? scan : colliders > 1 ? std::min<uint64_t>(colliders, 4) : 0;
     return (n + 4) + n * perParticle + reset + 2 + scan;
   }
   // The substep loop, the passes over the strand and the loop over them, and per pass and particle
