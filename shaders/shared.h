@@ -148,8 +148,8 @@ struct StrandStats {
   float kinetic;        // sum of 1/2 m |u|^2 with the realized velocity u (unit mass per free particle)
   float potential;      // sum of -m g.x (relative to the simulation origin)
   float maxSpeed;       // max |u|, realized
-  uint nonFinite;       // 1 when the strand was reset for a NaN/Inf this substep
-  uint teleported;      // 1 when the strand was reset for a root jump this substep
+  uint nonFinite;       // 1 when the strand was reset for a NaN/Inf in any substep of the frame
+  uint teleported;      // 1 when the strand was reset for a root jump in any substep of the frame
   uint penetrating;     // particles inside a collider after the step
 };
 

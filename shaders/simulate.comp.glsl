@@ -43,7 +43,7 @@ layout(std430, binding = kBindingTangents) writeonly buffer Tangents { uint tang
 layout(std430, binding = kBindingStrands) readonly buffer Strands { Strand strands[]; };
 layout(std430, binding = kBindingRestPose) readonly buffer RestPose { vec4 restPose[]; };
 layout(std430, binding = kBindingHeadTransforms) readonly buffer HeadTransforms { mat4 headTransforms[]; };
-layout(std430, binding = kBindingStats) writeonly buffer Stats { StrandStats stats[]; };
+layout(std430, binding = kBindingStats) buffer Stats { StrandStats stats[]; }; // read: a frame's later dispatches
 layout(binding = kBindingPositionsIn) uniform samplerBuffer positionsIn;   // the positions, for reading
 layout(binding = kBindingVelocitiesIn) uniform samplerBuffer velocitiesIn; // the velocities, for reading
 layout(binding = kBindingRestLengths) uniform samplerBuffer restLengths;
@@ -158,7 +158,7 @@ void placeSpheres(uint row, mat4 head) {
 #include "simulate_guards.glsl"
 
 // Substeps `from` to the last, one at a time, on the strand in x[] and v[], each ending with the
-// guards. Leaves the last one's motion and guard flags.
+// guards. Leaves the last one's motion, and sets a guard's flag if it reset the strand in any.
 void substepsInTurn(Strand strand, uint first, uint count, uint from, inout vec2 motion, inout bool teleported,
                     inout bool nonFinite) {
   for (uint s = from; s < frame.substeps; ++s) {
@@ -166,14 +166,16 @@ void substepsInTurn(Strand strand, uint first, uint count, uint from, inout vec2
     placeSpheres(0, head);
     vec3 root = rootPosition(head, strand);
     vec3 rootDirection = rootGrowthDirection(head, strand);
-    teleported = distance(root, x[0].xyz) > frame.guards.x;
+    bool jumped = distance(root, x[0].xyz) > frame.guards.x;
+    teleported = teleported || jumped;
     motion = vec2(0.0);
     bool finite = true;
-    if (teleported) resetToRestPose(first, count, head);
+    if (jumped) resetToRestPose(first, count, head);
     else if (kPbd) motion = pbdStep(count, root, finite);
     else motion = dftlStep(count, root, rootDirection, finite);
-    nonFinite = frame.guards.y != 0.0 && !finite;
-    if (nonFinite) {
+    bool bad = frame.guards.y != 0.0 && !finite;
+    nonFinite = nonFinite || bad;
+    if (bad) {
       resetToRestPose(first, count, head);
       motion = vec2(0.0);
     }

@@ -44,7 +44,9 @@ void writeStats(uint strandIndex, uint first, uint count, vec2 motion, bool nonF
   }
   result.kinetic = motion.x;
   result.maxSpeed = motion.y;
-  result.nonFinite = nonFinite ? 1 : 0;
-  result.teleported = teleported ? 1 : 0;
+  // A reset in any substep of the frame counts, also in an earlier dispatch of it (recordSimulation).
+  bool later = frame.firstSubstep > 0u;
+  result.nonFinite = nonFinite || (later && stats[strandIndex].nonFinite != 0) ? 1 : 0;
+  result.teleported = teleported || (later && stats[strandIndex].teleported != 0) ? 1 : 0;
   stats[strandIndex] = result;
 }

@@ -2,6 +2,8 @@
 // (lavapipe in CI), with validation on.
 #include "support.h"
 
+#include <glm/gtc/matrix_transform.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -81,7 +83,8 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
 
 // DFTL runs a frame's substeps pipelined through one sweep of each strand (up to 4 at a time, in
 // chunks beyond). Each stage does the arithmetic of a lone substep, so a frame must equal its
-// substeps dispatched one by one, bit for bit, diagnostics (the last substep's) included: with 4
+// substeps dispatched one by one, bit for bit, diagnostics included (the last substep's, and the
+// reset flags of any: those of the substeps one by one together): with 4
 // substeps (one chunk), 8 (two of 4), 5 (3 + 2: the last chunk part-full) and 9 (three of 3: a
 // middle chunk too), each also with a NaN put into one strand, which makes the first substep
 // reset it and the frame run the remaining substeps one at a time; 5 and 9 also with four colliders
@@ -106,7 +109,23 @@ TEST_F(GpuTest, PipelinedSubstepsEqualTheSubstepsOneByOne) {
         std::vector<hair::StepInput> steps = hair::frameSteps(scene, frame);
         ASSERT_EQ(steps.size(), substeps);
         stepOnGpu(context, whole, steps);
-        for (const hair::StepInput& step : steps) stepOnGpu(context, inTurn, {step});
+        std::vector<uint32_t> nonFiniteInTurn(set.strandCount(), 0u), teleportedInTurn(set.strandCount(), 0u);
+        std::vector<gpu::StrandStats> statsInTurn;
+        for (const hair::StepInput& step : steps) {
+          stepOnGpu(context, inTurn, {step});
+          statsInTurn = downloadStats(context, inTurn.stats);
+          for (size_t k = 0; k < statsInTurn.size(); ++k) {
+            nonFiniteInTurn[k] |= statsInTurn[k].nonFinite;
+            teleportedInTurn[k] |= statsInTurn[k].teleported;
+          }
+        }
+        for (size_t k = 0; k < statsInTurn.size(); ++k) {
+          statsInTurn[k].nonFinite = nonFiniteInTurn[k];
+          statsInTurn[k].teleported = teleportedInTurn[k];
+        }
+        std::vector<gpu::StrandStats> statsWhole = downloadStats(context, whole.stats);
+        differing +=
+            std::memcmp(statsWhole.data(), statsInTurn.data(), statsWhole.size() * sizeof(gpu::StrandStats)) != 0;
         for (auto buffer : {&hair::Simulation::positions, &hair::Simulation::velocities}) {
           std::vector<glm::vec4> a = downloadVec4(context, whole.*buffer), b = downloadVec4(context, inTurn.*buffer);
           for (size_t i = 0; i < a.size(); ++i) {
@@ -114,8 +133,7 @@ TEST_F(GpuTest, PipelinedSubstepsEqualTheSubstepsOneByOne) {
             nonFinite += !std::isfinite(a[i].x) || !std::isfinite(a[i].y) || !std::isfinite(a[i].z);
           }
         }
-        for (auto buffer : {&hair::Simulation::tangents, &hair::Simulation::stats})
-          differing += vk::downloadBuffer(context, whole.*buffer) != vk::downloadBuffer(context, inTurn.*buffer);
+        differing += vk::downloadBuffer(context, whole.tangents) != vk::downloadBuffer(context, inTurn.tangents);
       }
       hair::destroySimulation(context, whole);
       hair::destroySimulation(context, inTurn);
@@ -161,6 +179,34 @@ TEST_F(GpuTest, AFrameBeyondTheDevicesLoopLimitIsStillWhole) {
   EXPECT_LE(worst / scene.strands.lengthMeters, 1e-6) << "worst position difference " << worst << " m";
   std::printf("300 iterations x 14 substeps: worst difference from the float reference %.3g m\n", worst);
   hair::destroySimulation(context, simulation);
+}
+
+// A root jump of 1 m at the second of a frame's four substeps resets every strand, and the frame's
+// stats count it: the reset flags are of any substep of the frame, also when the frame is split in
+// dispatches (one a substep here). They had been the last substep's, so such a reset went
+// uncounted.
+TEST_F(GpuTest, AResetInsideAFrameIsCounted) {
+  for (hair::SolverMethod method : {hair::SolverMethod::Dftl, hair::SolverMethod::Xpbd})
+    for (uint32_t perDispatch : {4u, 1u}) {
+      hair::Scene scene = hair::defaultScene();
+      scene.solver.method = method;
+      hair::StrandSet set = capSet(scene, 16);
+      hair::Simulation simulation = simulationFor(context, scene, set, true);
+      simulation.substepsPerDispatch = perDispatch;
+      std::vector<hair::StepInput> steps = hair::frameSteps(scene, 0);
+      ASSERT_EQ(steps.size(), 4u);
+      for (size_t k = 1; k < steps.size(); ++k)
+        steps[k].headTransform = glm::translate(glm::dmat4(1.0), glm::dvec3(1.0, 0.0, 0.0)) * steps[k].headTransform;
+      stepOnGpu(context, simulation, steps);
+      uint32_t teleported = 0, nonFinite = 0;
+      for (const gpu::StrandStats& s : downloadStats(context, simulation.stats)) {
+        teleported += s.teleported;
+        nonFinite += s.nonFinite;
+      }
+      EXPECT_EQ(teleported, set.strandCount()) << int(method) << ", " << perDispatch << " substeps a dispatch";
+      EXPECT_EQ(nonFinite, 0u) << int(method) << ", " << perDispatch << " substeps a dispatch";
+      hair::destroySimulation(context, simulation);
+    }
 }
 
 // Whole trajectories: one second of the default scene run independently in float (GPU) and double

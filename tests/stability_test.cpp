@@ -628,9 +628,7 @@ TEST_F(Stability, InjectedNanResetsOnlyItsStrand) {
       stepOnGpu(context, simulation, {first});
       stepOnGpu(context, control, {first});
       hair::referenceStep(reference, set, first, scene.colliders);
-      std::vector<uint8_t> bytes = vk::downloadBuffer(context, simulation.stats);
-      std::vector<gpu::StrandStats> stats(set.strandCount());
-      std::memcpy(stats.data(), bytes.data(), stats.size() * sizeof(gpu::StrandStats));
+      std::vector<gpu::StrandStats> stats = downloadStats(context, simulation.stats);
       std::vector<glm::vec4> afterFirst = downloadVec4(context, simulation.positions);
       uint64_t nonFiniteAfterFirst = nonFiniteCount(afterFirst) + nonFiniteCount(downloadVec4(context, simulation.velocities));
       double restError = 0.0;

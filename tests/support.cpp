@@ -70,6 +70,10 @@ std::vector<glm::vec4> downloadTangents(const vk::Context& context, const vk::Bu
   return values;
 }
 
+std::vector<gpu::StrandStats> downloadStats(const vk::Context& context, const vk::Buffer& buffer) {
+  return downloadAs<gpu::StrandStats>(context, buffer);
+}
+
 std::vector<glm::dvec3> toDouble(const std::vector<glm::vec4>& positions) {
   std::vector<glm::dvec3> result;
   for (const glm::vec4& p : positions)

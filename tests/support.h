@@ -32,6 +32,8 @@ void stepOnGpu(const vk::Context& context, const hair::Simulation& simulation,
 std::vector<glm::vec4> downloadVec4(const vk::Context& context, const vk::Buffer& buffer);
 // The packed tangent buffer, unpacked (w = 0).
 std::vector<glm::vec4> downloadTangents(const vk::Context& context, const vk::Buffer& buffer);
+// The per-strand diagnostics (the plan must have asked for them).
+std::vector<gpu::StrandStats> downloadStats(const vk::Context& context, const vk::Buffer& buffer);
 
 // Largest |segment length / rest length - 1| over every segment with a rest length (infinite
 // when a segment is not finite).
