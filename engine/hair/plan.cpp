@@ -87,13 +87,15 @@ void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
       pass.pipelines.insert(pass.pipelines.end(),
                             {"strands_raster", "strands_raster_chunks", "strands_list", "strands_resolve"});
       pass.dispatchesPerFrame = 4;
-      plan.buffers.push_back({"visibility", pixels * samples * sizeof(uint64_t)});
+      plan.buffers.push_back({"visibility", pixels * samples * sizeof(uint64_t), false, true});
       uint64_t tiles = tileCount(scene.width, scene.height);
-      plan.buffers.push_back({"tiles", (gpu::kTilesHeaderUints + 2 * tiles) * sizeof(uint32_t)});
+      plan.buffers.push_back({"tiles", (gpu::kTilesHeaderUints + 2 * tiles) * sizeof(uint32_t), false, true});
       // Walks deferred where the device caps a shader invocation's loop passes (lavapipe); elsewhere
       // the list stays empty, and it is small.
-      plan.buffers.push_back({"raster_chunks", gpu::kRasterChunksHeaderUints * sizeof(uint32_t) +
-                                                   gpu::kRasterChunkCapacity * 4 * sizeof(uint32_t)});
+      plan.buffers.push_back(
+          {"raster_chunks",
+           gpu::kRasterChunksHeaderUints * sizeof(uint32_t) + gpu::kRasterChunkCapacity * 4 * sizeof(uint32_t), false,
+           true});
     } else {
       std::vector<std::string> shaders = {"strands.vert", "strands.geom", "strands.frag"};
       if (plan.expansion == Expansion::Vertex) shaders = {"strands_quad.vert", "strands.frag"};
@@ -242,12 +244,16 @@ nlohmann::json planToJson(const FramePlan& plan) {
   }
   json["total_bytes"] = total;
   // Memory per particle (the buffers sized by the particle count) and per strand (the rest:
-  // strand descriptors, segment indices, uniforms); images belong to the frame, not the hair.
-  uint64_t perParticle = 0, perStrandOrFixed = 0;
-  for (const BufferPlan& buffer : plan.buffers) (buffer.perParticle ? perParticle : perStrandOrFixed) += buffer.bytes;
+  // strand descriptors, segment indices, uniforms); images, and the buffers sized by the image,
+  // belong to the frame, not the hair.
+  uint64_t perParticle = 0, perStrandOrFixed = 0, forTheImage = 0;
+  for (const BufferPlan& buffer : plan.buffers)
+    (buffer.perParticle ? perParticle : buffer.perImage ? forTheImage : perStrandOrFixed) += buffer.bytes;
+  for (const BufferPlan& image : plan.images) forTheImage += image.bytes;
   json["bytes_per_particle"] = plan.particleCount ? double(perParticle) / plan.particleCount : 0.0;
   json["bytes_per_strand_besides_particles"] =
       plan.strandCount ? double(perStrandOrFixed) / plan.strandCount : 0.0;
+  json["bytes_for_the_image"] = forTheImage;
   return json;
 }
 

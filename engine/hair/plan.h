@@ -24,6 +24,7 @@ struct BufferPlan {
   std::string name;
   uint64_t bytes = 0;
   bool perParticle = false; // sized by the particle count (for the memory report)
+  bool perImage = false;    // sized by the image, not the hair (the compute rasterizer's)
 };
 
 struct PipelinePlan {

@@ -225,7 +225,8 @@ int runBench(const Options& options) {
   nlohmann::json plan = hair::planToJson(app.plan);
   result["memory"] = {{"total_bytes", plan["total_bytes"]},
                       {"bytes_per_particle", plan["bytes_per_particle"]},
-                      {"bytes_per_strand_besides_particles", plan["bytes_per_strand_besides_particles"]}};
+                      {"bytes_per_strand_besides_particles", plan["bytes_per_strand_besides_particles"]},
+                      {"bytes_for_the_image", plan["bytes_for_the_image"]}};
   if (options.diagnostics) result["diagnostics"] = diagnosticsJson(app.times);
   if (options.cpuBaseline && app.plan.simulate)
     result["cpu_baseline"] = cpuBaselineJson(cpu, result["passes"]["simulation"]["median_ms"]);
