@@ -210,7 +210,7 @@ void readSolver(Reader& r, Solver& solver) {
   r.number("teleport_distance", solver.teleportMeters, 0.0, 1e6, true);
   r.boolean("guards", solver.guards);
   r.vec3("gravity", solver.gravity);
-  if (r.ok() && !substepGuardError(solver).empty()) r.fail("max_substep", substepGuardError(solver));
+  if (std::string error = r.ok() ? substepGuardError(solver) : ""; !error.empty()) r.fail("max_substep", error);
 }
 
 void readAnimation(Reader& r, HeadMotion& motion) {

@@ -62,7 +62,7 @@ uint64_t loopPassesPerSubstep(const FramePlan& plan) {
   uint64_t n = plan.maxParticlesPerStrand, colliders = plan.colliderCount, iterations = plan.iterations;
   uint64_t scan = colliderLoopPasses(colliders);
   uint64_t reset = n; // resetToRestPose, as if every substep reset the strand
-  if (plan.solver == SolverMethod::Dftl || plan.solver == SolverMethod::Ftl) {
+  if (!isPbdFamily(plan.solver)) {
     // The sweep (counted whole, as if each substep had its own), and per particle the loop over
     // the spheres it touches (its scans and picks unrolled), or over every sphere past 16.
     uint64_t perParticle = colliders > 16 ? scan : colliders > 1 ? std::min<uint64_t>(colliders, 4) : 0;
@@ -87,7 +87,7 @@ uint32_t substepsPerDispatch(const vk::Context& context, const FramePlan& plan, 
   uint64_t budget = context.loopPassLimit / 16 * 15; // a margin for what the count may miss
   uint64_t fixed = loopPassesPerDispatch(plan), perSubstep = loopPassesPerSubstep(plan);
   if (fixed + perSubstep > budget) {
-    bool pbd = plan.solver != SolverMethod::Dftl && plan.solver != SolverMethod::Ftl;
+    bool pbd = isPbdFamily(plan.solver);
     error = std::string(solverName(plan.solver)) + " with " +
             (pbd ? std::to_string(plan.iterations) + " iterations, " : std::string()) +
             std::to_string(plan.maxParticlesPerStrand) + " particles per strand and " +

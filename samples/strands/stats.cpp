@@ -40,7 +40,8 @@ std::string whyUnwritable(const std::string& path) {
   if (access(folder.c_str(), W_OK | X_OK) != 0)
     return path + ": cannot write (" + std::strerror(errno) + ")";
   struct stat info;
-  if (stat(path.c_str(), &info) == 0 && S_ISDIR(info.st_mode)) return path + ": cannot write (" + std::strerror(EISDIR) + ")";
+  if (stat(path.c_str(), &info) == 0 && S_ISDIR(info.st_mode))
+    return path + ": cannot write (" + std::strerror(EISDIR) + ")";
   return "";
 }
 
