@@ -38,6 +38,7 @@ SHARED_CONST kBindingStats = 8;       // StrandStats[strands], diagnostics on
 // and kBindingVelocities.
 SHARED_CONST kBindingPositionsIn = 9;
 SHARED_CONST kBindingVelocitiesIn = 10;
+SHARED_CONST kBindingLoopProbe = 11; // LoopProbe, on a device that caps an invocation's loop passes (else a stand-in)
 
 // Descriptor bindings of the strand renderer (set 0, push descriptors).
 SHARED_CONST kBindingRenderPositions = 0;
@@ -59,6 +60,7 @@ SHARED_CONST kBindingResolved = 12;        // the RGBA8 resolved image (storage)
 SHARED_CONST kBindingVisibilityIn = 13;    // the same keys as a uniform texel buffer (RG32UI; R32UI in the raster)
 SHARED_CONST kBindingTiles = 14;           // TilesHeader, then uint[tiles] marks, then uint[tiles] listed tiles
 SHARED_CONST kBindingRasterChunks = 15;    // RasterChunksHeader, then uvec4[kRasterChunkCapacity] deferred walks
+SHARED_CONST kBindingRasterLoopProbe = 16; // LoopProbe, as the simulation's kBindingLoopProbe
 
 // Workgroup sizes of the compute rasterizer: one invocation per segment, one workgroup that lists
 // the marked tiles, then a tile of 8 x 8 pixels.
@@ -86,6 +88,17 @@ struct RasterChunksHeader {
 SHARED_CONST kRasterChunksHeaderUints = 4;
 SHARED_CONST kRasterChunkCapacity = 16384;
 
+// The loop probe (loop_probe.glsl), where the device ends a shader invocation's loops, silently,
+// once it has made a number of loop passes in all (vk::Context::loopPassLimit: llvmpipe). The work
+// is planned under that limit from a count of the shaders' loops; the probe checks at run time
+// that no invocation reached it. Host-visible; the host sets `passes` to 2 and reads `cut`.
+struct LoopProbe {
+  uint passes; // the probe loop's trip count, 2: a number the compiler cannot see
+  uint cut;    // invocations whose probe loop ran fewer passes: some loop of theirs may have been ended early
+  uint pad0;
+  uint pad1;
+};
+
 // The procedural head sphere: a UV sphere of kHeadStacks x kHeadSlices quads.
 SHARED_CONST kHeadStacks = 32;
 SHARED_CONST kHeadSlices = 64;
@@ -102,6 +115,7 @@ SHARED_CONST kSpecMaxParticles = 7;    // simulate.comp: the longest strand's pa
 SHARED_CONST kSpecSamples = 8;         // strands_raster.comp, strands_resolve.comp: MSAA samples
 SHARED_CONST kSpecStages = 9;          // simulate.comp, DFTL: substeps pipelined through one sweep (1 to kMaxStages)
 SHARED_CONST kSpecChunked = 10;        // simulate.comp, DFTL: 1 = a frame has more substeps than stages
+SHARED_CONST kSpecLoopProbe = 11;      // simulate.comp and the compute rasterizer: 1 = run the loop probe
 SHARED_CONST kMaxStages = 4;           // more stages would cost lavapipe compile time for little gain
 SHARED_CONST kMaxColliders = 64;       // a scene lists at most this many spheres
 
@@ -185,6 +199,7 @@ struct Material {
 static_assert(sizeof(Strand) == 48, "Strand must match std430");
 static_assert(sizeof(ParticleAttributes) == 8, "ParticleAttributes must match std430");
 static_assert(sizeof(FrameParams) == 64, "FrameParams must match the push-constant block");
+static_assert(sizeof(LoopProbe) == 16, "LoopProbe must match std430");
 static_assert(sizeof(StrandStats) == 32, "StrandStats must match std430");
 static_assert(sizeof(DrawParams) <= 128, "DrawParams must fit the guaranteed 128 bytes");
 static_assert(sizeof(HeadDrawParams) <= 128, "HeadDrawParams must fit the guaranteed 128 bytes");

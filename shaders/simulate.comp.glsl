@@ -1,6 +1,6 @@
 // One frame of the simulation for one strand per invocation, every substep in one dispatch (or its
 // substeps in a few dispatches in turn, on a device that caps an invocation's loop passes:
-// recordSimulation in engine/hair/simulation.cpp). DFTL pipelines the substeps through a single
+// recordSimulation in engine/hair/simulation.cpp, with the loop probe, loop_probe.glsl, last). DFTL pipelines the substeps through a single
 // sweep of the strand (simulate_dftl_pipelined.glsl): the strand is read once through texel views
 // of the storage buffers and written once, and its state between substeps stays in variables.
 // PBD and XPBD iterate over the whole strand, so they read it into this invocation's arrays, run
@@ -56,6 +56,8 @@ vec4 spheres[kMaxStages][kColliderCount];
 #endif
 
 layout(push_constant) uniform Push { FrameParams frame; };
+#define LOOP_PROBE_BINDING kBindingLoopProbe
+#include "loop_probe.glsl"
 
 // Head space to simulation space at the end of this dispatch's substep s (a frame may take several
 // dispatches: recordSimulation).
@@ -239,4 +241,5 @@ void main() {
     placeSpheres(0, lastHead);
     writeStats(strandIndex, first, count, motion, nonFinite, teleported);
   }
+  probeLoopPasses();
 }

@@ -7,6 +7,8 @@
 layout(local_size_x = kListLocalSize) in;
 layout(push_constant) uniform Push { DrawParams draw; };
 #include "strands_tiles.glsl"
+#define LOOP_PROBE_BINDING kBindingRasterLoopProbe
+#include "loop_probe.glsl"
 
 shared uint chunkStart[kListLocalSize];
 
@@ -34,4 +36,5 @@ void main() {
   uint slot = count + chunkStart[lane];
   for (uint t = first; t < end; ++t)
     if (tiles.data[t] != 0u) tiles.data[slot++] = t;
+  probeLoopPasses();
 }

@@ -6,9 +6,10 @@
 // the tiles its walk covers; strands_list.comp.glsl lists them and strands_resolve.comp.glsl
 // shades what is kept there. Where the device ends an invocation's loops after a number of passes
 // (DrawParams::walkBudget: lavapipe), a walk that could run past its share is deferred, in boxes,
-// to this shader's other build, the chunk pass (-DCHUNK_PASS), an invocation a box. Lavapipe
-// spends most of a geometry-shader frame setting up and binning 300k sub-pixel triangles; here a
-// segment costs a walk over the few pixels it touches.
+// to this shader's other build, the chunk pass (-DCHUNK_PASS), an invocation a box; every
+// invocation ends with the loop probe (loop_probe.glsl), which counts it if the device cut any of
+// its loops short all the same. Lavapipe spends most of a geometry-shader frame setting up and
+// binning 300k sub-pixel triangles; here a segment costs a walk over the few pixels it touches.
 //
 // A sample's key only ever decreases, so before its atomic a sample reads the key's depth half
 // (one 32-bit word a texel, kBindingVisibilityIn) and skips the atomic when its own depth is
@@ -52,6 +53,8 @@ layout(push_constant) uniform Push { DrawParams draw; };
 #include "strand_texels.glsl" // the strands' buffers, read as texels
 #include "strand_quad.glsl"
 #include "strands_tiles.glsl"
+#define LOOP_PROBE_BINDING kBindingRasterLoopProbe
+#include "loop_probe.glsl"
 
 // Vulkan's standard sample locations (the spec's table), as fractions of the pixel.
 vec2 samplePosition(uint s) {
@@ -241,6 +244,7 @@ void main() {
   if (k >= min(chunks.header.count, kRasterChunkCapacity)) return;
   uvec4 chunk = chunks.data[k];
   rasterize(chunk.x, ivec4(chunk.y & 0xFFFFu, chunk.y >> 16, chunk.z & 0xFFFFu, chunk.z >> 16), 0u);
+  probeLoopPasses();
 }
 #else
 void main() {
@@ -251,5 +255,6 @@ void main() {
     rasterize(segment, ivec4(0, 65535, 0, 65535), share);
     if (segment + stride >= draw.segmentCount) break;
   }
+  probeLoopPasses();
 }
 #endif

@@ -31,6 +31,8 @@ layout(push_constant) uniform Push { DrawParams draw; };
 #include "strand_quad.glsl"
 #include "strand_shading.glsl"
 #include "strands_tiles.glsl"
+#define LOOP_PROBE_BINDING kBindingRasterLoopProbe
+#include "loop_probe.glsl"
 
 vec3 headSample(ivec2 pixel, int s) {
 #ifdef SINGLE_SAMPLE
@@ -107,4 +109,5 @@ void main() {
     resolveTile(tiles.data[count + k]);
     if (k + gl_NumWorkGroups.x >= tiles.header.listed) break;
   }
+  probeLoopPasses();
 }

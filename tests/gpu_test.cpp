@@ -142,6 +142,15 @@ TEST_F(GpuTest, PipelinedSubstepsEqualTheSubstepsOneByOne) {
     }
 }
 
+// XPBD with 300 iterations x 14 substeps: one substep more than llvmpipe lets one dispatch hold.
+hair::Scene xpbdPastTheLoopLimit() {
+  hair::Scene scene = hair::defaultScene();
+  scene.solver.method = hair::SolverMethod::Xpbd;
+  scene.solver.iterations = 300;
+  scene.solver.substeps = 14;
+  return scene;
+}
+
 // llvmpipe ends every loop of a shader invocation after 65535 passes in all, silently, which cut
 // XPBD with 300 iterations short after 13 of 14 substeps (the strand left half-stepped: 3 mm off
 // in the first frame, 0.45 m and 21 mm inside the head after 30). The frame now goes in as many
@@ -150,10 +159,7 @@ TEST_F(GpuTest, PipelinedSubstepsEqualTheSubstepsOneByOne) {
 // measured 0 (to the bit) on lavapipe, within 1e-6 of the strand length allowed for other
 // devices' rounding, where the double step is 8e-5 m away.
 TEST_F(GpuTest, AFrameBeyondTheDevicesLoopLimitIsStillWhole) {
-  hair::Scene scene = hair::defaultScene();
-  scene.solver.method = hair::SolverMethod::Xpbd;
-  scene.solver.iterations = 300;
-  scene.solver.substeps = 14;
+  hair::Scene scene = xpbdPastTheLoopLimit();
   hair::StrandSet set = capSet(scene, 64);
   hair::Simulation simulation = simulationFor(context, scene, set);
   if (context.loopPassLimit != 0) {
@@ -179,6 +185,23 @@ TEST_F(GpuTest, AFrameBeyondTheDevicesLoopLimitIsStillWhole) {
   EXPECT_LE(worst / scene.strands.lengthMeters, 1e-6) << "worst position difference " << worst << " m";
   std::printf("300 iterations x 14 substeps: worst difference from the float reference %.3g m\n", worst);
   hair::destroySimulation(context, simulation);
+}
+
+// The loop probe (shaders/loop_probe.glsl) is what catches a frame the loop-pass count got wrong:
+// XPBD with 300 iterations x 14 substeps in one dispatch, which llvmpipe cuts short after 13
+// substeps, must count every strand's invocation, and the dispatches planned for it (12 + 2) none.
+TEST_F(GpuTest, TheLoopProbeCountsEveryInvocationTheDeviceCutShort) {
+  if (context.loopPassLimit == 0) GTEST_SKIP() << context.deviceName << " ends no loops early: it has no probe";
+  for (bool planned : {true, false}) {
+    hair::Scene scene = xpbdPastTheLoopLimit();
+    hair::StrandSet set = capSet(scene, 64);
+    hair::Simulation simulation = simulationFor(context, scene, set);
+    if (!planned) simulation.substepsPerDispatch = 14;
+    stepOnGpu(context, simulation, hair::frameSteps(scene, 0));
+    EXPECT_EQ(hair::loopProbeCuts(simulation.loopProbe), planned ? 0u : 64u)
+        << (planned ? "in the planned dispatches" : "in one dispatch");
+    hair::destroySimulation(context, simulation);
+  }
 }
 
 // A root jump of 1 m at the second of a frame's four substeps resets every strand, and the frame's

@@ -47,6 +47,7 @@ vk::Rgba8Image renderScene(const hair::Scene& scene) {
   std::string error;
   EXPECT_EQ(app::createApp(app, options, error), app::Created::Ok) << error;
   vk::Rgba8Image image = app::renderOffscreen(app, 90);
+  EXPECT_EQ(app::loopLimitError(app), ""); // no invocation reached lavapipe's loop limit
   app::destroyApp(app);
   EXPECT_EQ(vk::validationMessageCount(), 0u);
   return image;
@@ -187,7 +188,7 @@ TEST(Render, ComputeRasterizerMatchesTheGeometryShaderWithWideStrands) {
 // at 1280x720 with a 20-degree view, 20.4 levels and 29% of pixels over 32, the nearest strand
 // mostly missing). Measured: mean 0.148 levels, none over 32. The dark hair lies near the
 // background test's threshold, so coverage moves by 0.4% with differences of 2 levels.
-TEST(Render, ComputeRasterizerMatchesTheGeometryShaderInACloseUp) {
+hair::Scene closeUpScene() {
   hair::Scene scene = hair::defaultScene();
   scene.strands.count = 300;
   scene.material.rootWidthMeters *= 10.0;
@@ -195,7 +196,43 @@ TEST(Render, ComputeRasterizerMatchesTheGeometryShaderInACloseUp) {
   scene.camera.eye = {0.16, -0.06, -0.05};
   scene.camera.target = {0.0, -0.12, 0.0};
   scene.camera.fovYDegrees = 8.0;
-  expectComputeMatchesGeometry(scene, {1.0, 0.005, 0.01}, "close_up");
+  return scene;
+}
+
+TEST(Render, ComputeRasterizerMatchesTheGeometryShaderInACloseUp) {
+  expectComputeMatchesGeometry(closeUpScene(), {1.0, 0.005, 0.01}, "close_up");
+}
+
+// The loop probe catches what the walk budget is there to prevent: the same close-up with no walk
+// deferred (a budget of 0) has walks lavapipe cuts short, and the probe must count them and say so
+// in the message `strands render` prints.
+TEST(Render, TheLoopProbeCountsTheWalksTheDeviceCutShort) {
+  hair::Scene scene = closeUpScene();
+  scene.expansion = hair::Expansion::Compute;
+  scene.width = 480;
+  scene.height = 270;
+  vk::resetValidationMessageCount();
+  app::AppOptions options;
+  options.context.validate = true;
+  options.scene = scene;
+  app::App app;
+  std::string error;
+  ASSERT_EQ(app::createApp(app, options, error), app::Created::Ok) << error;
+  if (app.context.loopPassLimit == 0) {
+    app::destroyApp(app);
+    GTEST_SKIP() << "the device ends no loops early: it has no probe";
+  }
+  app.renderer.walkBudget = 0; // every walk in place, however long
+  app::renderOffscreen(app, 2);
+  std::string cut = app::loopLimitError(app);
+  uint32_t counted = hair::loopProbeCuts(app.renderer.loopProbe);
+  app::destroyApp(app);
+  EXPECT_GT(counted, 0u);
+  EXPECT_NE(cut.find("compute rasterizer invocation"), std::string::npos) << cut;
+  EXPECT_NE(cut.find("stops an invocation's loops after 65535 passes"), std::string::npos) << cut;
+  EXPECT_EQ(cut.find("simulation"), std::string::npos) << "the simulation was not cut: " << cut;
+  EXPECT_EQ(vk::validationMessageCount(), 0u);
+  std::printf("walks in place: %u invocations counted; \"%s\"\n", counted, cut.c_str());
 }
 
 // A camera straight above or below its target looks along the up axis: the view must still be a

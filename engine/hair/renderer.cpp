@@ -100,6 +100,7 @@ void createComputePipelines(const vk::Context& context, const FramePlan& plan, S
       {gpu::kBindingVisibilityIn, texels, compute},
       {gpu::kBindingTiles, storage, compute},
       {gpu::kBindingRasterChunks, storage, compute},
+      {gpu::kBindingRasterLoopProbe, storage, compute},
       {gpu::kBindingMaterial, VK_DESCRIPTOR_TYPE_UNIFORM_BUFFER, compute},
       {gpu::kBindingStrandTexture, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, compute},
       {gpu::kBindingBaseTexture, VK_DESCRIPTOR_TYPE_COMBINED_IMAGE_SAMPLER, compute},
@@ -109,10 +110,12 @@ void createComputePipelines(const vk::Context& context, const FramePlan& plan, S
   renderer.computeSetLayout = vk::createPushDescriptorLayout(context, bindings);
   renderer.computeLayout =
       vk::createPipelineLayout(context, renderer.computeSetLayout, compute, sizeof(gpu::DrawParams));
-  auto create = [&](const char* name) { // the planned shader with the planned constants
+  auto create = [&](const char* name) { // the planned shader with the planned constants, and the probe's
     const PipelinePlan& planned = *plan.pipeline(name);
     VkShaderModule shader = vk::loadShader(context, planned.shaders.front());
-    VkPipeline pipeline = vk::createComputePipeline(context, renderer.computeLayout, shader, specConstants(planned));
+    vk::SpecConstants constants = specConstants(planned);
+    constants.set(gpu::kSpecLoopProbe, renderer.loopProbe.buffer ? 1u : 0u);
+    VkPipeline pipeline = vk::createComputePipeline(context, renderer.computeLayout, shader, constants);
     vkDestroyShaderModule(context.device, shader, nullptr);
     return pipeline;
   };
@@ -205,6 +208,7 @@ StrandRenderer createRenderer(const vk::Context& context, const FramePlan& plan,
     renderer.chunks = vk::createDeviceBuffer(
         context, plan.bufferBytes("raster_chunks"),
         VK_BUFFER_USAGE_STORAGE_BUFFER_BIT | VK_BUFFER_USAGE_INDIRECT_BUFFER_BIT | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
+    renderer.loopProbe = createLoopProbe(context);
     renderer.walkBudget = context.loopPassLimit / 4 * 3; // the rest of the invocation's passes: set-up, marks
     renderer.texelViews[0] = vk::createTexelView(context, simulation.positions, VK_FORMAT_R32G32B32A32_SFLOAT);
     renderer.texelViews[1] = vk::createTexelView(context, simulation.tangents, VK_FORMAT_R32_UINT);
@@ -234,9 +238,9 @@ void destroyRenderer(const vk::Context& context, StrandRenderer& renderer) {
   for (vk::Image* image : {&renderer.strandTexture, &renderer.baseTexture, &renderer.target.resolved,
                            &renderer.target.depth, &renderer.target.color})
     if (image->image) vk::destroyImage(context, *image);
-  for (vk::Buffer* buffer : {&renderer.indices, &renderer.attributes, &renderer.material, &renderer.meshPositions,
-                             &renderer.meshNormals, &renderer.meshIndices, &renderer.visibility,
-                             &renderer.tiles, &renderer.chunks})
+  for (vk::Buffer* buffer :
+       {&renderer.indices, &renderer.attributes, &renderer.material, &renderer.meshPositions, &renderer.meshNormals,
+        &renderer.meshIndices, &renderer.visibility, &renderer.tiles, &renderer.chunks, &renderer.loopProbe})
     if (buffer->buffer) vk::destroyBuffer(context, *buffer);
   renderer = StrandRenderer{};
 }
@@ -384,6 +388,11 @@ void pushDescriptors(VkCommandBuffer cmd, const vk::Context& context, const Stra
                                writes.data());
 }
 
+// The loop probe, or where the device has none a stand-in the shaders (built without it) never touch.
+VkDescriptorBufferInfo loopProbeInfo(const StrandRenderer& renderer) {
+  return {renderer.loopProbe.buffer ? renderer.loopProbe.buffer : renderer.tiles.buffer, 0, VK_WHOLE_SIZE};
+}
+
 // The strands' texel views, at the bindings both compute rasterizer passes read them from.
 std::vector<VkWriteDescriptorSet> strandTexelWrites(const StrandRenderer& renderer) {
   return {vk::uniformTexelBufferWrite(gpu::kBindingRenderPositions, &renderer.texelViews[0]),
@@ -412,7 +421,9 @@ void rasterizeStrands(VkCommandBuffer cmd, const vk::Context& context, const Str
   VkDescriptorBufferInfo keys = {renderer.visibility.buffer, 0, VK_WHOLE_SIZE};
   VkDescriptorBufferInfo tiles = {renderer.tiles.buffer, 0, VK_WHOLE_SIZE};
   VkDescriptorBufferInfo chunks = {renderer.chunks.buffer, 0, VK_WHOLE_SIZE};
+  VkDescriptorBufferInfo probe = loopProbeInfo(renderer);
   std::vector<VkWriteDescriptorSet> writes = strandTexelWrites(renderer);
+  writes.push_back(vk::storageBufferWrite(gpu::kBindingRasterLoopProbe, &probe));
   writes.push_back(vk::storageBufferWrite(gpu::kBindingVisibility, &keys));
   writes.push_back(vk::storageBufferWrite(gpu::kBindingTiles, &tiles));
   writes.push_back(vk::storageBufferWrite(gpu::kBindingRasterChunks, &chunks));
@@ -457,6 +468,7 @@ void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const Stran
                    VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
   VkDescriptorBufferInfo material = {renderer.material.buffer, 0, VK_WHOLE_SIZE};
   VkDescriptorBufferInfo tiles = {renderer.tiles.buffer, 0, VK_WHOLE_SIZE};
+  VkDescriptorBufferInfo probe = loopProbeInfo(renderer);
   VkDescriptorImageInfo images[] = {{renderer.sampler, renderer.strandTexture.view, readOnly},
                                     {renderer.sampler, renderer.baseTexture.view, readOnly},
                                     {VK_NULL_HANDLE, target.depth.view, readOnly},
@@ -466,6 +478,7 @@ void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const Stran
   for (VkWriteDescriptorSet write :
        {vk::uniformTexelBufferWrite(gpu::kBindingVisibilityIn, &renderer.texelViews[4]),
         vk::storageBufferWrite(gpu::kBindingTiles, &tiles),
+        vk::storageBufferWrite(gpu::kBindingRasterLoopProbe, &probe),
         vk::uniformBufferWrite(gpu::kBindingMaterial, &material),
         vk::sampledImageWrite(gpu::kBindingStrandTexture, &images[0]),
         vk::sampledImageWrite(gpu::kBindingBaseTexture, &images[1]),
@@ -479,6 +492,11 @@ void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const Stran
                                writes.data());
   vkCmdPushConstants(cmd, renderer.computeLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(draw), &draw);
   vkCmdDispatchIndirect(cmd, renderer.tiles.buffer, 0); // the list pass wrote the marked tiles' count
+  // The host reads the loop probe after the frame's fence.
+  if (renderer.loopProbe.buffer) {
+    vk::memoryBarrier(cmd, compute, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_HOST_BIT,
+                      VK_ACCESS_2_HOST_READ_BIT);
+  }
   vk::imageBarrier(cmd, target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_GENERAL,
                    VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL, compute, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
                    VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_READ_BIT);

@@ -39,6 +39,7 @@ struct StrandRenderer {
   vk::Buffer visibility; // a 64-bit key per sample, cleared every frame
   vk::Buffer tiles;      // the tiles the raster pass marks (shared.h TilesHeader), cleared every frame
   vk::Buffer chunks;     // the walks it defers (shared.h RasterChunksHeader), emptied every frame
+  vk::Buffer loopProbe;  // createLoopProbe's, where the device caps an invocation's loop passes
   uint32_t walkBudget = 0; // DrawParams::walkBudget: 3/4 of the device's loop-pass limit, or 0
   // Texel views the compute rasterizer reads through: positions, tangents, attributes, segment
   // indices, the visibility keys (RG32UI, for the resolve) and their 32-bit words (R32UI, for the

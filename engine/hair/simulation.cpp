@@ -35,8 +35,9 @@ vk::Buffer planBuffer(const vk::Context& context, const FramePlan& plan, const c
 void createPipeline(const vk::Context& context, const FramePlan& plan, Simulation& simulation) {
   VkShaderStageFlags compute = VK_SHADER_STAGE_COMPUTE_BIT;
   std::vector<vk::DescriptorBinding> bindings;
-  for (uint32_t binding : {gpu::kBindingPositions, gpu::kBindingVelocities, gpu::kBindingTangents, gpu::kBindingStrands,
-                           gpu::kBindingRestPose, gpu::kBindingHeadTransforms, gpu::kBindingStats})
+  for (uint32_t binding :
+       {gpu::kBindingPositions, gpu::kBindingVelocities, gpu::kBindingTangents, gpu::kBindingStrands,
+        gpu::kBindingRestPose, gpu::kBindingHeadTransforms, gpu::kBindingStats, gpu::kBindingLoopProbe})
     bindings.push_back({binding, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute});
   for (uint32_t binding : {gpu::kBindingPositionsIn, gpu::kBindingVelocitiesIn, gpu::kBindingRestLengths})
     bindings.push_back({binding, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, compute});
@@ -45,7 +46,9 @@ void createPipeline(const vk::Context& context, const FramePlan& plan, Simulatio
   simulation.layout = vk::createPipelineLayout(context, simulation.setLayout, compute, sizeof(gpu::FrameParams));
   const PipelinePlan& planned = *plan.pipeline("simulate");
   VkShaderModule shader = vk::loadShader(context, planned.shaders.front());
-  simulation.pipeline = vk::createComputePipeline(context, simulation.layout, shader, specConstants(planned));
+  vk::SpecConstants constants = specConstants(planned);
+  constants.set(gpu::kSpecLoopProbe, simulation.loopProbe.buffer ? 1u : 0u); // the device's, not the plan's
+  simulation.pipeline = vk::createComputePipeline(context, simulation.layout, shader, constants);
   vkDestroyShaderModule(context.device, shader, nullptr);
 }
 
@@ -81,6 +84,18 @@ uint64_t loopPassesPerDispatch(const FramePlan& plan) {
 }
 
 } // namespace
+
+vk::Buffer createLoopProbe(const vk::Context& context) {
+  if (context.loopPassLimit == 0) return vk::Buffer{};
+  vk::Buffer probe = vk::createHostBuffer(context, sizeof(gpu::LoopProbe), VK_BUFFER_USAGE_STORAGE_BUFFER_BIT);
+  gpu::LoopProbe initial = {2u, 0u, 0u, 0u};
+  std::memcpy(probe.mapped, &initial, sizeof(initial));
+  return probe;
+}
+
+uint32_t loopProbeCuts(const vk::Buffer& probe) {
+  return probe.mapped ? static_cast<const gpu::LoopProbe*>(probe.mapped)->cut : 0u;
+}
 
 uint32_t substepsPerDispatch(const vk::Context& context, const FramePlan& plan, std::string& error) {
   if (!plan.simulate || context.loopPassLimit == 0) return std::max(plan.substeps, 1u);
@@ -136,6 +151,7 @@ Simulation createSimulation(const vk::Context& context, const FramePlan& plan, c
     simulation.positionsView = vk::createTexelView(context, simulation.positions, VK_FORMAT_R32G32B32A32_SFLOAT);
     simulation.velocitiesView = vk::createTexelView(context, simulation.velocities, VK_FORMAT_R32G32B32A32_SFLOAT);
     simulation.restLengthsView = vk::createTexelView(context, simulation.restLengths, VK_FORMAT_R32_SFLOAT);
+    simulation.loopProbe = createLoopProbe(context);
     createPipeline(context, plan, simulation);
   }
   return simulation;
@@ -149,7 +165,7 @@ void destroySimulation(const vk::Context& context, Simulation& simulation) {
   vkDestroyDescriptorSetLayout(context.device, simulation.setLayout, nullptr);
   for (vk::Buffer* buffer : {&simulation.positions, &simulation.velocities, &simulation.tangents, &simulation.strands,
                              &simulation.restLengths, &simulation.restPose, &simulation.headTransforms,
-                             &simulation.colliders, &simulation.stats})
+                             &simulation.colliders, &simulation.stats, &simulation.loopProbe})
     if (buffer->buffer) vk::destroyBuffer(context, *buffer);
   simulation = Simulation{};
 }
@@ -205,15 +221,15 @@ void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Sim
   auto info = [&](const vk::Buffer& buffer) {
     return VkDescriptorBufferInfo{buffer.buffer ? buffer.buffer : simulation.positions.buffer, 0, VK_WHOLE_SIZE};
   };
-  VkDescriptorBufferInfo buffers[] = {info(simulation.positions), info(simulation.velocities),
-                                      info(simulation.tangents),  info(simulation.strands),
-                                      info(simulation.restPose),  info(simulation.headTransforms),
-                                      info(simulation.stats),     info(simulation.colliders)};
+  VkDescriptorBufferInfo buffers[] = {
+      info(simulation.positions), info(simulation.velocities), info(simulation.tangents),
+      info(simulation.strands),   info(simulation.restPose),   info(simulation.headTransforms),
+      info(simulation.stats),     info(simulation.loopProbe),  info(simulation.colliders)};
   uint32_t bindings[] = {gpu::kBindingPositions, gpu::kBindingVelocities, gpu::kBindingTangents,
                          gpu::kBindingStrands,   gpu::kBindingRestPose,   gpu::kBindingHeadTransforms,
-                         gpu::kBindingStats,     gpu::kBindingColliders};
-  uint32_t bufferCount = simulation.colliders.buffer ? 8 : 7;
-  VkWriteDescriptorSet writes[11];
+                         gpu::kBindingStats,     gpu::kBindingLoopProbe,  gpu::kBindingColliders};
+  uint32_t bufferCount = simulation.colliders.buffer ? 9 : 8;
+  VkWriteDescriptorSet writes[12];
   for (uint32_t i = 0; i < bufferCount; ++i)
     writes[i] = vk::storageBufferWrite(bindings[i], &buffers[i]);
   VkBufferView views[] = {simulation.positionsView, simulation.velocitiesView, simulation.restLengthsView};
@@ -247,11 +263,13 @@ void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Sim
     vkCmdPushConstants(cmd, simulation.layout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(params), &params);
     vkCmdDispatch(cmd, vk::groupCount(simulation.strandCount, gpu::kSimulateLocalSize), 1, 1);
   }
-  // The renderer's vertex and geometry shaders, or the compute rasterizer, read positions and tangents.
+  // The renderer's vertex and geometry shaders, or the compute rasterizer, read positions and tangents;
+  // the host reads the loop probe after the frame's fence.
+  VkPipelineStageFlags2 host = simulation.loopProbe.buffer ? VK_PIPELINE_STAGE_2_HOST_BIT : 0;
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT,
                     VK_PIPELINE_STAGE_2_VERTEX_SHADER_BIT | VK_PIPELINE_STAGE_2_GEOMETRY_SHADER_BIT |
-                        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT,
-                    VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+                        VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT | host,
+                    VK_ACCESS_2_SHADER_STORAGE_READ_BIT | (host ? VK_ACCESS_2_HOST_READ_BIT : 0));
 }
 
 } // namespace hair

@@ -22,6 +22,7 @@ struct Simulation {
   vk::Buffer headTransforms; // mat4 per substep, updated in the command buffer each frame
   vk::Buffer colliders;
   vk::Buffer stats; // diagnostics
+  vk::Buffer loopProbe; // createLoopProbe's, where the device caps an invocation's loop passes
   // Texel views the simulation reads through (shared.h: kBindingPositionsIn and the rest lengths).
   VkBufferView positionsView = VK_NULL_HANDLE, velocitiesView = VK_NULL_HANDLE, restLengthsView = VK_NULL_HANDLE;
   VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
@@ -32,6 +33,15 @@ struct Simulation {
   uint32_t maxSubsteps = 0; // the most substeps one recorded frame may have (the head-transform buffer)
   uint32_t substepsPerDispatch = 0; // a frame's substeps go in dispatches of at most this many
 };
+
+// The loop probe (shaders/loop_probe.glsl), where the device ends a shader invocation's loops after
+// a number of passes (vk::Context::loopPassLimit): a host-visible gpu::LoopProbe in which the shaders
+// built with the probe count their invocations that may have been cut short. The simulation and the
+// compute rasterizer each have one. An empty buffer on other devices.
+vk::Buffer createLoopProbe(const vk::Context& context);
+// The invocations counted so far (0 for an empty probe). Read after the work's fence; the work's
+// command buffer ends with a barrier that makes the shaders' writes visible to the host.
+uint32_t loopProbeCuts(const vk::Buffer& probe);
 
 // How many substeps one dispatch may take on this device: all of a frame's, unless the device ends
 // a shader invocation's loops after a number of passes (vk::Context::loopPassLimit, llvmpipe), where

@@ -35,7 +35,8 @@ struct Context {
   bool bufferInt64Atomics = false; // shaderInt64 and shaderBufferInt64Atomics, enabled (compute rasterizer)
   // llvmpipe (lavapipe) ends every loop of a shader invocation, silently, once that invocation has
   // made this many loop passes in all loops together (gallivm's LP_MAX_TGSI_LOOP_ITERATIONS,
-  // 65535 in Mesa 22.3); 0 where no such limit is known. The simulation splits its work under it.
+  // 65535 in Mesa 22.3); 0 where no such limit is known. The simulation and the compute rasterizer
+  // split their work under it, and check with a loop probe (shaders/loop_probe.glsl) that they did.
   uint32_t loopPassLimit = 0;
   PFN_vkCmdPushDescriptorSetKHR cmdPushDescriptorSet = nullptr;
 };

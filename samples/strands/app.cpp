@@ -284,6 +284,27 @@ void finishFrames(App& app) {
   }
 }
 
+std::string loopLimitError(const App& app) {
+  uint32_t simulation = hair::loopProbeCuts(app.simulation.loopProbe);
+  uint32_t rendering = hair::loopProbeCuts(app.renderer.loopProbe);
+  if (simulation == 0 && rendering == 0) return "";
+  std::string where, remedy;
+  if (simulation > 0) {
+    where = std::to_string(simulation) + " simulation shader invocation" + (simulation == 1 ? "" : "s");
+    remedy = "fewer iterations, substeps, particles per strand or colliders";
+  }
+  if (rendering > 0) {
+    where += (where.empty() ? "" : " and ") + std::to_string(rendering) + " compute rasterizer invocation" +
+             (rendering == 1 ? "" : "s");
+    remedy += (remedy.empty() ? "" : "; ") + std::string("thinner strands or a farther camera, or expansion geometry");
+  }
+  return app.context.deviceName + " ended the loops of " + where + " early (it stops an invocation's loops after " +
+         std::to_string(app.context.loopPassLimit) +
+         " passes in all), so the frames are wrong: the split of the work under that limit missed this scene "
+         "(please report it, with the scene). Use " +
+         remedy + ", or another device";
+}
+
 void resetApp(App& app) {
   VK_CHECK(vkDeviceWaitIdle(app.context.device));
   app.headFrames = 0;

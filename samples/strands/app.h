@@ -102,6 +102,11 @@ PerFrame& nextFrame(App& app);
 void submitFrame(App& app, PerFrame& frame, const FrameRequest& request);
 // Waits for every frame in flight and collects its timings.
 void finishFrames(App& app);
+// Why the frames run so far are wrong, or "" when they are not: on a device that ends a shader
+// invocation's loops after a number of passes (lavapipe), the loop probes of the simulation and of
+// the compute rasterizer count the invocations that reached that limit, which the work's split
+// (counted from the shaders' loops) is meant to prevent. Complete after finishFrames.
+std::string loopLimitError(const App& app);
 // Restores the initial strand state and the head's rest pose.
 void resetApp(App& app);
 

@@ -148,7 +148,12 @@ int runRender(const Options& options) {
     std::printf("simulation: %.3f ms median per frame, p95 %.3f ms, over %u frames (GPU timestamps)\n",
                 median(simulation), quantile(simulation, 0.95), frames);
   std::printf("rendering: %.3f ms for the last frame (GPU timestamps)\n", rendering.back());
+  std::string cut = loopLimitError(app);
   destroyApp(app);
+  if (!cut.empty()) {
+    std::fprintf(stderr, "strands render: %s; no image was written\n", cut.c_str());
+    return kExitFailure;
+  }
   if (int status = validationStatus(options, "render"); status != kExitOk) return status;
   std::string error;
   if (!vk::writePng(options.out, image, error)) {
@@ -198,6 +203,11 @@ int runBench(const Options& options) {
       timeCpuFrame(app, cpu);
   }
   finishFrames(app);
+  if (std::string cut = loopLimitError(app); !cut.empty()) {
+    std::fprintf(stderr, "strands bench: %s; nothing was written\n", cut.c_str());
+    destroyApp(app);
+    return kExitFailure;
+  }
   std::vector<FrameTimes> measured(app.times.begin() + options.warmup, app.times.end());
   nlohmann::json result;
   result["device"] = app.context.deviceName;

@@ -55,6 +55,7 @@ struct StudyResult {
   double periodError = NAN; // pendulum: measured period / exact - 1
   uint64_t penetrating = 0, nonFinite = 0;
   double maxSpeed = 0;
+  uint32_t loopCuts = 0; // invocations the device cut short (the loop probe, lavapipe)
 };
 
 hair::Scene baseScene() {
@@ -223,6 +224,7 @@ StudyResult runOne(const vk::Context& context, const StudyCase& c, const StudyCo
     result.periodError = hair::periodFromCrossings(tipX, c.scene.solver.frameSeconds) / exact - 1.0;
   }
   vk::destroyTimestampPool(context, timestamps);
+  result.loopCuts = hair::loopProbeCuts(simulation.loopProbe); // each frame waited for its fence
   hair::destroySimulation(context, simulation);
   std::vector<double> timed(gpuMs.begin() + std::min<size_t>(3, gpuMs.size() - 1), gpuMs.end()); // skip JIT warm-up
   result.gpuMedianMs = median(timed);
@@ -400,6 +402,15 @@ int runStudy(const Options& options) {
       std::printf("[%zu/%zu] %s, %s, %u substeps, %u iterations: %.3f ms, error %.3g\n", ++done, total, c.name.c_str(),
                   config.family.c_str(), config.substeps, config.iterations, r.gpuMedianMs, headlineError(r));
       std::fflush(stdout);
+      if (r.loopCuts > 0) {
+        std::fprintf(stderr,
+                     "strands study: %s ended the loops of %u simulation shader invocations early in that run (it "
+                     "stops an invocation's loops after %u passes in all): its results are wrong, and nothing was "
+                     "written; please report it\n",
+                     context.deviceName.c_str(), r.loopCuts, context.loopPassLimit);
+        vk::destroyContext(context);
+        return kExitFailure;
+      }
     }
   }
   bool written = writeOutputs(results, cases, context, options.out, error);

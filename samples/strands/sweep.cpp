@@ -86,6 +86,12 @@ Row runRow(const Options& options, hair::Scene scene, bool render, double bandwi
     if (!render && i >= warmup) timeCpuFrame(app, cpu);
   }
   finishFrames(app);
+  if (std::string cut = loopLimitError(app); !cut.empty()) { // the timings are of cut work
+    std::printf("%u strands x %u particles skipped: %s\n", scene.strands.count, scene.strands.particlesPerStrand,
+                cut.c_str());
+    destroyApp(app);
+    return row;
+  }
   std::vector<double> ms = passTimes(app, render ? &FrameTimes::renderingMs : &FrameTimes::simulationMs, warmup);
   double seconds = median(ms) * 1e-3;
   uint32_t particles = app.assets.strands.particleCount();

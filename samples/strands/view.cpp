@@ -220,6 +220,7 @@ int runView(const Options& options) {
   glfwGetFramebufferSize(window, &width, &height);
   createPresenter(app, presenter, uint32_t(width), uint32_t(height));
   uint32_t presented = 0;
+  std::string cut; // the loop probes' finding, told once
   while (!glfwWindowShouldClose(window) && (options.frames == 0 || presented < options.frames)) {
     glfwPollEvents();
     if (state.reset) {
@@ -229,15 +230,20 @@ int runView(const Options& options) {
     if (!presentFrame(app, presenter, state, window)) continue;
     ++presented;
     if (presented % 15 == 0) updateTitle(window, app, state);
+    // The probes only count up, so a read while later frames run may be late, never wrong.
+    if (presented % 15 == 0 && cut.empty() && !(cut = loopLimitError(app)).empty())
+      std::fprintf(stderr, "strands view: %s\n", cut.c_str());
   }
   finishFrames(app);
+  if (cut.empty() && !(cut = loopLimitError(app)).empty()) std::fprintf(stderr, "strands view: %s\n", cut.c_str());
   VK_CHECK(vkDeviceWaitIdle(app.context.device));
   destroyPresenter(app, presenter);
   destroyApp(app);
   glfwDestroyWindow(window);
   glfwTerminate();
   std::printf("presented %u frames\n", presented);
-  return validationStatus(options, "view");
+  int status = validationStatus(options, "view");
+  return cut.empty() ? status : kExitFailure;
 }
 
 } // namespace app
