@@ -59,7 +59,7 @@ SHARED_CONST kBindingHeadDepth = 11;       // the depth attachment (sampled)
 SHARED_CONST kBindingResolved = 12;        // the RGBA8 resolved image (storage)
 SHARED_CONST kBindingVisibilityIn = 13;    // the same keys as a uniform texel buffer (RG32UI; R32UI in the raster)
 SHARED_CONST kBindingTiles = 14;           // TilesHeader, then uint[tiles] marks, then uint[tiles] listed tiles
-SHARED_CONST kBindingRasterChunks = 15;    // RasterChunksHeader, then uvec4[kRasterChunkCapacity] deferred walks
+SHARED_CONST kBindingRasterChunks = 15;    // RasterChunksHeader, then uint[segments]: the segments deferred
 SHARED_CONST kBindingRasterLoopProbe = 16; // LoopProbe, as the simulation's kBindingLoopProbe
 
 // Workgroup sizes of the compute rasterizer: one invocation per segment, one workgroup that lists
@@ -78,15 +78,14 @@ struct TilesHeader {
 SHARED_CONST kTilesHeaderUints = 4;
 
 // Walks the raster pass defers where the device ends a shader invocation's loops after a number of
-// passes (DrawParams::walkBudget, lavapipe): a segment whose walk could run past its share is cut
-// into boxes of the walk's pixels, each walked by an invocation of its own in the chunk pass.
-// A chunk is (segment, u0 | u1 << 16, v0 | v1 << 16, 0) in the walk's axes.
+// passes (DrawParams::walkBudget, lavapipe): a segment whose walk could run past its share is
+// listed, and the chunk pass cuts its walk into boxes of pixels, each walked by an invocation of
+// its own. The list has room for every segment, as each is deferred at most once a frame.
 struct RasterChunksHeader {
-  uint dispatch[3]; // VkDispatchIndirectCommand of the chunk pass (set to 0, 1, 1 every frame)
-  uint count;       // chunks asked for; those past kRasterChunkCapacity were walked in place
+  uint dispatch[3]; // VkDispatchIndirectCommand of the chunk pass: box groups, segments (in rows of 65535 at most)
+  uint count;       // segments deferred
 };
 SHARED_CONST kRasterChunksHeaderUints = 4;
-SHARED_CONST kRasterChunkCapacity = 16384;
 
 // The loop probe (loop_probe.glsl), where the device ends a shader invocation's loops, silently,
 // once it has made a number of loop passes in all (vk::Context::loopPassLimit: llvmpipe). The work

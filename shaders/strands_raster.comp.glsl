@@ -44,7 +44,7 @@ layout(std430, binding = kBindingVisibility) buffer Visibility { uint64_t visibi
 layout(binding = kBindingVisibilityIn) uniform usamplerBuffer visibilityRead;
 layout(std430, binding = kBindingRasterChunks) buffer RasterChunks {
   RasterChunksHeader header;
-  uvec4 data[]; // kRasterChunkCapacity
+  uint segments[]; // the deferred segments: room for every segment
 } chunks;
 
 layout(push_constant) uniform Push { DrawParams draw; };
@@ -123,31 +123,40 @@ float walkPasses(float columns, float span, float rows) {
   return marks + columns * (1.0 + ceil(span / run) * perRun);
 }
 
+// The boxes a deferred walk over columns u0..u1 and rows v0..v1 (at most `span` of them a column) is
+// cut into, each to fit half the walk budget: `columns` by `rows` pixels, `across` by `down` boxes.
+// The raster pass and the chunk pass compute them alike, from the same segment.
+struct Boxes {
+  int columns, rows;
+  uint across, down;
+};
+
+Boxes walkBoxes(int u0, int u1, int v0, int v1, float span) {
+  Boxes boxes;
+  boxes.rows = 16 * int(kRunPixels);
+  float perColumn = walkPasses(1.0, min(span, float(boxes.rows)), float(boxes.rows)) - 1.0;
+  boxes.columns = max(1, int(0.5 * float(draw.walkBudget) / perColumn) - 2);
+  boxes.across = uint((u1 - u0) / boxes.columns + 1);
+  boxes.down = uint((v1 - v0) / boxes.rows + 1);
+  return boxes;
+}
+
 #ifndef CHUNK_PASS
-// Defers the walk over columns u0..u1, rows v0..v1 (at most `span` of them a column) to the chunk
-// pass, in boxes that each fit half the walk budget. False, and nothing written, when the chunk
-// list has no room for them: the walk is then done here.
-bool deferWalk(uint segment, int u0, int u1, int v0, int v1, float span) {
-  int rowsPerChunk = 16 * int(kRunPixels);
-  float perColumn = walkPasses(1.0, min(span, float(rowsPerChunk)), float(rowsPerChunk)) - 1.0;
-  int columnsPerChunk = max(1, int(0.5 * float(draw.walkBudget) / perColumn) - 2);
-  uint across = uint((u1 - u0) / columnsPerChunk + 1), down = uint((v1 - v0) / rowsPerChunk + 1);
-  uint first = atomicAdd(chunks.header.count, across * down);
-  if (first + across * down > kRasterChunkCapacity) return false;
-  for (uint k = 0u; k < across * down; ++k) {
-    int cu = u0 + int(k % across) * columnsPerChunk, cv = v0 + int(k / across) * rowsPerChunk;
-    uint cu1 = uint(min(cu + columnsPerChunk - 1, u1)), cv1 = uint(min(cv + rowsPerChunk - 1, v1));
-    chunks.data[first + k] = uvec4(segment, uint(cu) | cu1 << 16, uint(cv) | cv1 << 16, 0u);
-    if (k + 1u >= across * down) break;
-  }
-  atomicMax(chunks.header.dispatch[0], (first + across * down + kRasterLocalSize - 1u) / kRasterLocalSize);
-  return true;
+// Hands the segment to the chunk pass, whose indirect dispatch has a row of invocations, one a box,
+// for each segment deferred (in rows of 65535 at most, then layers).
+void deferWalk(uint segment, Boxes boxes) {
+  uint entry = atomicAdd(chunks.header.count, 1u);
+  if (entry >= draw.segmentCount) return; // never: the raster pass takes each segment once
+  chunks.segments[entry] = segment;
+  atomicMax(chunks.header.dispatch[0], (boxes.across * boxes.down + kRasterLocalSize - 1u) / kRasterLocalSize);
+  atomicMax(chunks.header.dispatch[1], min(entry + 1u, 65535u));
+  atomicMax(chunks.header.dispatch[2], entry / 65535u + 1u);
 }
 #endif
 
-// Rasterizes the segment's pixels within `box` (u0, u1, v0, v1 in the walk's axes, inclusive). The
-// raster pass may instead defer a walk longer than its share of the budget (`share`; 0: none).
-void rasterize(uint segment, ivec4 box, uint share) {
+// Rasterizes the segment's pixels. The raster pass defers a walk longer than its share of the budget
+// (`share`; 0: none) to the chunk pass, which walks box `box` of it (walkBoxes).
+void rasterize(uint segment, uint box, uint share) {
   uvec2 particle = segmentParticles(segment);
   vec3 x[2] = vec3[2](particlePosition(particle.x), particlePosition(particle.y));
   vec3 direction = safeNormalize(x[1] - x[0], vec3(0.0, -1.0, 0.0));
@@ -175,16 +184,23 @@ void rasterize(uint segment, ivec4 box, uint share) {
   vec2 extent = yMajor ? size.yx : size;
   float slope = dq.x != 0.0 ? dq.y / dq.x : 0.0;
   float lineMin = min(q0.x, q1.x), lineMax = max(q0.x, q1.x);
-  int u0 = max(int(clamp(floor(lineMin - halfExtent.x), 0.0, extent.x)), box.x);
-  int u1 = min(int(clamp(floor(lineMax + halfExtent.x), -1.0, extent.x - 1.0)), box.y);
-  int vLow = max(int(clamp(floor(min(q0.y, q1.y) - halfExtent.y), 0.0, extent.y)), box.z);
-  int vHigh = min(int(clamp(floor(max(q0.y, q1.y) + halfExtent.y), -1.0, extent.y - 1.0)), box.w);
-#ifndef CHUNK_PASS
-  if (share != 0u && u0 <= u1 && vLow <= vHigh) {
-    float rows = float(vHigh - vLow + 1);
-    float span = min(rows, abs(slope) * (1.0 + 2.0 * halfExtent.x) + 2.0 * halfExtent.y + 2.0);
-    if (walkPasses(float(u1 - u0 + 1), span, rows) > float(share) && deferWalk(segment, u0, u1, vLow, vHigh, span))
-      return;
+  int u0 = int(clamp(floor(lineMin - halfExtent.x), 0.0, extent.x));
+  int u1 = int(clamp(floor(lineMax + halfExtent.x), -1.0, extent.x - 1.0));
+  int vLow = int(clamp(floor(min(q0.y, q1.y) - halfExtent.y), 0.0, extent.y));
+  int vHigh = int(clamp(floor(max(q0.y, q1.y) + halfExtent.y), -1.0, extent.y - 1.0));
+  float rows = float(vHigh - vLow + 1);
+  float span = min(rows, abs(slope) * (1.0 + 2.0 * halfExtent.x) + 2.0 * halfExtent.y + 2.0); // a column's pixels
+#ifdef CHUNK_PASS
+  Boxes boxes = walkBoxes(u0, u1, vLow, vHigh, span);
+  if (u0 > u1 || vLow > vHigh || box >= boxes.across * boxes.down) return;
+  u0 += int(box % boxes.across) * boxes.columns;
+  vLow += int(box / boxes.across) * boxes.rows;
+  u1 = min(u1, u0 + boxes.columns - 1);
+  vHigh = min(vHigh, vLow + boxes.rows - 1);
+#else
+  if (share != 0u && u0 <= u1 && vLow <= vHigh && walkPasses(float(u1 - u0 + 1), span, rows) > float(share)) {
+    deferWalk(segment, walkBoxes(u0, u1, vLow, vHigh, span));
+    return;
   }
 #endif
   // Mark the tiles of the walk's bounds (every row's span lies within them) for the resolve.
@@ -203,8 +219,8 @@ void rasterize(uint segment, ivec4 box, uint share) {
     float a = clamp(float(u) - halfExtent.x, lineMin, lineMax);
     float b = clamp(float(u + 1) + halfExtent.x, lineMin, lineMax);
     float va = q0.y + (a - q0.x) * slope, vb = q0.y + (b - q0.x) * slope;
-    int v0 = max(int(clamp(floor(min(va, vb) - halfExtent.y), 0.0, extent.y)), box.z);
-    int v1 = min(int(clamp(floor(max(va, vb) + halfExtent.y), -1.0, extent.y - 1.0)), box.w);
+    int v0 = max(int(clamp(floor(min(va, vb) - halfExtent.y), 0.0, extent.y)), vLow);
+    int v1 = min(int(clamp(floor(max(va, vb) + halfExtent.y), -1.0, extent.y - 1.0)), vHigh);
     // The column's span in runs of up to kRunPixels pixels: the covered samples nearer than their
     // keys (read first) collect in one mask, and the atomics run for the whole run at once.
     for (int run = v0; run <= v1; run += int(kRunPixels)) {
@@ -238,12 +254,11 @@ void rasterize(uint segment, ivec4 box, uint share) {
 }
 
 #ifdef CHUNK_PASS
-// The chunk pass: one deferred box a invocation.
+// The chunk pass: a row of invocations for each deferred segment, one a box of its walk.
 void main() {
-  uint k = gl_GlobalInvocationID.x;
-  if (k >= min(chunks.header.count, kRasterChunkCapacity)) return;
-  uvec4 chunk = chunks.data[k];
-  rasterize(chunk.x, ivec4(chunk.y & 0xFFFFu, chunk.y >> 16, chunk.z & 0xFFFFu, chunk.z >> 16), 0u);
+  uint entry = gl_WorkGroupID.z * 65535u + gl_WorkGroupID.y;
+  if (entry < min(chunks.header.count, draw.segmentCount))
+    rasterize(chunks.segments[entry], gl_GlobalInvocationID.x, 0u);
   probeLoopPasses();
 }
 #else
@@ -252,7 +267,7 @@ void main() {
   // Each invocation's share of the walk budget, over the segments it takes.
   uint share = draw.walkBudget / max((draw.segmentCount + stride - 1u) / stride, 1u);
   for (uint segment = gl_GlobalInvocationID.x; segment < draw.segmentCount; segment += stride) {
-    rasterize(segment, ivec4(0, 65535, 0, 65535), share);
+    rasterize(segment, 0u, share);
     if (segment + stride >= draw.segmentCount) break;
   }
   probeLoopPasses();

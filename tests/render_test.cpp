@@ -10,6 +10,7 @@
 #include "hair/scene_file.h"
 
 #include <algorithm>
+#include <cstring>
 #include <fstream>
 
 namespace {
@@ -233,6 +234,47 @@ TEST(Render, TheLoopProbeCountsTheWalksTheDeviceCutShort) {
   EXPECT_EQ(cut.find("simulation"), std::string::npos) << "the simulation was not cut: " << cut;
   EXPECT_EQ(vk::validationMessageCount(), 0u);
   std::printf("walks in place: %u invocations counted; \"%s\"\n", counted, cut.c_str());
+}
+
+// Inside the hair, from the default camera moved to a quarter of its distance: the strands nearest
+// the eye are hundreds of pixels wide and run off the screen. At 1280x720 their walks had asked
+// for more boxes than the 16384 the list of deferred walks then held, so the rest were walked in
+// place and cut short: 2440 invocations in the two frames rendered, which the loop probe counted
+// and `strands render` refused (the cut parts happened to lie off the screen here). The list now
+// holds the segments, room for every one, and the chunk pass cuts each into its boxes: the probe
+// must count nothing, and the image must be the geometry shader's. Measured: 232 segments
+// deferred, mean 0.006 levels, 0.0001% of pixels over 32.
+TEST(Render, ComputeRasterizerInsideTheHairDefersEveryLongWalk) {
+  hair::Scene scene = hair::defaultScene();
+  scene.camera.eye = scene.camera.target + (scene.camera.eye - scene.camera.target) * 0.25;
+  vk::Rgba8Image images[2];
+  for (int i = 0; i < 2; ++i) {
+    vk::resetValidationMessageCount();
+    app::AppOptions options;
+    options.context.validate = true;
+    options.scene = scene;
+    options.scene.expansion = i == 0 ? hair::Expansion::Geometry : hair::Expansion::Compute;
+    app::App app;
+    std::string error;
+    ASSERT_EQ(app::createApp(app, options, error), app::Created::Ok) << error;
+    images[i] = app::renderOffscreen(app, 3);
+    EXPECT_EQ(app::loopLimitError(app), "");
+    if (i == 1 && app.context.loopPassLimit != 0) {
+      std::vector<uint8_t> bytes = vk::downloadBuffer(app.context, app.renderer.chunks);
+      gpu::RasterChunksHeader header;
+      std::memcpy(&header, bytes.data(), sizeof(header));
+      EXPECT_GT(header.count, 100u) << "segments deferred";
+      std::printf("inside the hair: %u segments deferred, %u groups of boxes the longest\n", header.count,
+                  header.dispatch[0]);
+    }
+    app::destroyApp(app);
+    EXPECT_EQ(vk::validationMessageCount(), 0u);
+  }
+  ImageDifference difference = compare(images[1], images[0]);
+  std::printf("inside the hair, compute against geometry: mean %.3f levels, %.4f%% of pixels over 32\n",
+              difference.meanLevels, 100.0 * difference.fractionAbove32);
+  EXPECT_LT(difference.meanLevels, 0.1);
+  EXPECT_LT(difference.fractionAbove32, 0.0005);
 }
 
 // A camera straight above or below its target looks along the up axis: the view must still be a

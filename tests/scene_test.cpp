@@ -228,20 +228,22 @@ TEST(FramePlan, ComputeRasterizerHasFourDispatchesAKeyPerSampleAndTwoWordsPerTil
   EXPECT_EQ(plan.bufferBytes("visibility"), uint64_t(scene.width) * scene.height * 4 * 8);
   // 1280 x 720 is 160 x 90 tiles; a four-word header.
   EXPECT_EQ(plan.bufferBytes("tiles"), (4 + 2 * 160 * 90) * 4u);
-  EXPECT_EQ(plan.bufferBytes("raster_chunks"), (4 + 4 * 16384) * 4u); // a four-word header, 16384 boxes
-  // Those three are the image's, not the hair's: per strand the plan is the geometry shader's.
+  // A four-word header and room for every segment.
+  EXPECT_EQ(plan.bufferBytes("raster_chunks"), (4 + uint64_t(plan.segmentCount)) * 4u);
+  // The keys and the tiles are the image's, not the hair's: per strand the plan is the geometry
+  // shader's and the list of deferred segments (4 bytes a segment).
   nlohmann::json memory = hair::planToJson(plan);
   uint64_t images = 0;
   for (const hair::BufferPlan& image : plan.images) images += image.bytes;
-  EXPECT_EQ(memory["bytes_for_the_image"], images + plan.bufferBytes("visibility") + plan.bufferBytes("tiles") +
-                                               plan.bufferBytes("raster_chunks"));
+  EXPECT_EQ(memory["bytes_for_the_image"], images + plan.bufferBytes("visibility") + plan.bufferBytes("tiles"));
   hair::FramePlan single = hair::makePlan(scene, assets.strands, assets.headMesh, 1);
   EXPECT_EQ(single.pipeline("strands_resolve")->shaders, std::vector<std::string>{"strands_resolve_single.comp"});
   EXPECT_EQ(single.bufferBytes("visibility"), uint64_t(scene.width) * scene.height * 8);
   scene.expansion = hair::Expansion::Geometry;
   hair::FramePlan geometry = hair::makePlan(scene, assets.strands, assets.headMesh, 4);
-  EXPECT_EQ(hair::planToJson(geometry)["bytes_per_strand_besides_particles"],
-            memory["bytes_per_strand_besides_particles"]);
+  EXPECT_NEAR(hair::planToJson(geometry)["bytes_per_strand_besides_particles"].get<double>() +
+                  double(plan.bufferBytes("raster_chunks")) / plan.strandCount,
+              memory["bytes_per_strand_besides_particles"].get<double>(), 1e-9);
   EXPECT_FALSE(geometry.hasBuffer("visibility"));
   EXPECT_FALSE(geometry.hasBuffer("tiles"));
   EXPECT_FALSE(geometry.hasBuffer("raster_chunks"));

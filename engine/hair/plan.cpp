@@ -90,12 +90,10 @@ void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
       plan.buffers.push_back({"visibility", pixels * samples * sizeof(uint64_t), false, true});
       uint64_t tiles = tileCount(scene.width, scene.height);
       plan.buffers.push_back({"tiles", (gpu::kTilesHeaderUints + 2 * tiles) * sizeof(uint32_t), false, true});
-      // Walks deferred where the device caps a shader invocation's loop passes (lavapipe); elsewhere
-      // the list stays empty, and it is small.
+      // Segments whose walks are deferred where the device caps a shader invocation's loop passes
+      // (lavapipe; elsewhere the list stays empty): room for every segment, 4 bytes each.
       plan.buffers.push_back(
-          {"raster_chunks",
-           gpu::kRasterChunksHeaderUints * sizeof(uint32_t) + gpu::kRasterChunkCapacity * 4 * sizeof(uint32_t), false,
-           true});
+          {"raster_chunks", (gpu::kRasterChunksHeaderUints + uint64_t(plan.segmentCount)) * sizeof(uint32_t)});
     } else {
       std::vector<std::string> shaders = {"strands.vert", "strands.geom", "strands.frag"};
       if (plan.expansion == Expansion::Vertex) shaders = {"strands_quad.vert", "strands.frag"};
