@@ -151,40 +151,69 @@ hair::Scene xpbdPastTheLoopLimit() {
   return scene;
 }
 
+// DFTL with 64 spheres (the most a scene lists; 63 of them out of reach) and 256 particles, 8
+// substeps: each particle takes every sphere in turn in every pipelined stage, and lavapipe runs
+// every stage of a sweep whatever a dispatch's substeps, so 4 stages in dispatches of 2 substeps
+// were cut short (the loop probe counted 1600 invocations in two frames of `strands bench` with 200
+// strands). A dispatch now holds whole sweeps of as many stages as fit.
+hair::Scene dftlPastTheLoopLimit() {
+  hair::Scene scene = hair::defaultScene();
+  scene.strands.particlesPerStrand = 256;
+  scene.solver.substeps = 8;
+  for (uint32_t i = 1; i < 64; ++i)
+    scene.colliders.push_back({{10.0 + i, 10.0, 10.0}, 0.01}); // none reached
+  return scene;
+}
+
 // llvmpipe ends every loop of a shader invocation after 65535 passes in all, silently, which cut
 // XPBD with 300 iterations short after 13 of 14 substeps (the strand left half-stepped: 3 mm off
-// in the first frame, 0.45 m and 21 mm inside the head after 30). The frame now goes in as many
-// dispatches as the loop-pass count needs (12 substeps and 2 here, on lavapipe), and each
-// frame must be the CPU reference's step in float, the GPU's precision, from the same state:
-// measured 0 (to the bit) on lavapipe, within 1e-6 of the strand length allowed for other
-// devices' rounding, where the double step is 8e-5 m away.
+// in the first frame, 0.45 m and 21 mm inside the head after 30), and the DFTL frame above too.
+// The frame now goes in as many dispatches as the loop-pass count needs (12 substeps and 2 for
+// XPBD, on lavapipe; four of 2 substeps with 2 stages for DFTL), and each frame must be the CPU
+// reference's step in float, the GPU's precision, from the same state: XPBD within 1e-6 of the
+// strand length (measured 0, to the bit, on lavapipe; the double step is 8e-5 m from it), DFTL
+// within 1e-5 of it, the frame-by-frame tests' bound (measured 1.4e-6 m, where one dispatch of 8
+// substeps at 128 particles is 1.3e-6 m: DFTL's float rounding differs between the GPU and the CPU,
+// and grows with the strand). The loop probe must count nothing.
 TEST_F(GpuTest, AFrameBeyondTheDevicesLoopLimitIsStillWhole) {
-  hair::Scene scene = xpbdPastTheLoopLimit();
-  hair::StrandSet set = capSet(scene, 64);
-  hair::Simulation simulation = simulationFor(context, scene, set);
-  if (context.loopPassLimit != 0) {
-    EXPECT_EQ(simulation.substepsPerDispatch, 12u);
+  struct Case {
+    const char* name;
+    hair::Scene scene;
+    uint32_t substepsPerDispatch, stages; // on a device with llvmpipe's limit
+    double tolerance;                     // of the strand length
+  };
+  for (const Case& c : {Case{"xpbd, 300 iterations x 14 substeps", xpbdPastTheLoopLimit(), 12, 0, 1e-6},
+                        Case{"dftl, 64 spheres x 256 particles x 8 substeps", dftlPastTheLoopLimit(), 2, 2, 1e-5}}) {
+    const hair::Scene& scene = c.scene;
+    hair::StrandSet set = capSet(scene, 64);
+    hair::Simulation simulation = simulationFor(context, scene, set);
+    if (context.loopPassLimit != 0) {
+      EXPECT_EQ(simulation.substepsPerDispatch, c.substepsPerDispatch) << c.name;
+      EXPECT_EQ(simulation.stages, c.stages) << c.name;
+    }
+    double worst = 0.0;
+    for (uint64_t frame = 0; frame < 2; ++frame) {
+      hair::BasicReferenceState<float> reference;
+      for (const glm::vec4& p : downloadVec4(context, simulation.positions))
+        reference.positions.push_back(glm::vec3(p));
+      for (const glm::vec4& v : downloadVec4(context, simulation.velocities))
+        reference.velocities.push_back(glm::vec3(v));
+      for (const glm::vec4& t : downloadTangents(context, simulation.tangents))
+        reference.tangents.push_back(glm::vec3(t));
+      std::vector<hair::StepInput> steps = hair::frameSteps(scene, frame);
+      stepOnGpu(context, simulation, steps);
+      for (const hair::StepInput& step : steps)
+        hair::referenceStep(reference, set, step, scene.colliders);
+      std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
+      for (size_t i = 0; i < positions.size(); ++i)
+        worst = std::max(worst, double(glm::length(glm::vec3(positions[i]) - reference.positions[i])));
+    }
+    EXPECT_LE(worst / scene.strands.lengthMeters, c.tolerance)
+        << c.name << ": worst position difference " << worst << " m";
+    EXPECT_EQ(hair::loopProbeCuts(simulation.loopProbe), 0u) << c.name;
+    std::printf("%s: worst difference from the float reference %.3g m\n", c.name, worst);
+    hair::destroySimulation(context, simulation);
   }
-  double worst = 0.0;
-  for (uint64_t frame = 0; frame < 2; ++frame) {
-    hair::BasicReferenceState<float> reference;
-    for (const glm::vec4& p : downloadVec4(context, simulation.positions))
-      reference.positions.push_back(glm::vec3(p));
-    for (const glm::vec4& v : downloadVec4(context, simulation.velocities))
-      reference.velocities.push_back(glm::vec3(v));
-    for (const glm::vec4& t : downloadTangents(context, simulation.tangents))
-      reference.tangents.push_back(glm::vec3(t));
-    std::vector<hair::StepInput> steps = hair::frameSteps(scene, frame);
-    stepOnGpu(context, simulation, steps);
-    for (const hair::StepInput& step : steps)
-      hair::referenceStep(reference, set, step, scene.colliders);
-    std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
-    for (size_t i = 0; i < positions.size(); ++i)
-      worst = std::max(worst, double(glm::length(glm::vec3(positions[i]) - reference.positions[i])));
-  }
-  EXPECT_LE(worst / scene.strands.lengthMeters, 1e-6) << "worst position difference " << worst << " m";
-  std::printf("300 iterations x 14 substeps: worst difference from the float reference %.3g m\n", worst);
-  hair::destroySimulation(context, simulation);
 }
 
 // The loop probe (shaders/loop_probe.glsl) is what catches a frame the loop-pass count got wrong:

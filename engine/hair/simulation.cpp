@@ -47,7 +47,12 @@ void createPipeline(const vk::Context& context, const FramePlan& plan, Simulatio
   const PipelinePlan& planned = *plan.pipeline("simulate");
   VkShaderModule shader = vk::loadShader(context, planned.shaders.front());
   vk::SpecConstants constants = specConstants(planned);
-  constants.set(gpu::kSpecLoopProbe, simulation.loopProbe.buffer ? 1u : 0u); // the device's, not the plan's
+  // The device's, not the plan's: the loop probe, and DFTL's stages where a dispatch holds fewer.
+  constants.set(gpu::kSpecLoopProbe, simulation.loopProbe.buffer ? 1u : 0u);
+  if (simulation.stages > 0) {
+    constants.set(gpu::kSpecStages, simulation.stages);
+    constants.set(gpu::kSpecChunked, simulation.substepsPerDispatch > simulation.stages ? 1u : 0u);
+  }
   simulation.pipeline = vk::createComputePipeline(context, simulation.layout, shader, constants);
   vkDestroyShaderModule(context.device, shader, nullptr);
 }
@@ -97,8 +102,18 @@ uint32_t loopProbeCuts(const vk::Buffer& probe) {
   return probe.mapped ? static_cast<const gpu::LoopProbe*>(probe.mapped)->cut : 0u;
 }
 
-uint32_t substepsPerDispatch(const vk::Context& context, const FramePlan& plan, std::string& error) {
-  if (!plan.simulate || context.loopPassLimit == 0) return std::max(plan.substeps, 1u);
+// DFTL's substeps pipelined through one sweep, as planned (0 for the PBD solvers).
+uint32_t plannedStages(const FramePlan& plan) {
+  const PipelinePlan* simulate = plan.pipeline("simulate");
+  if (!simulate) return 0;
+  for (const auto& [name, value] : simulate->constants)
+    if (name == "stages") return value;
+  return 0;
+}
+
+DispatchSplit dispatchSplit(const vk::Context& context, const FramePlan& plan, std::string& error) {
+  DispatchSplit split = {std::max(plan.substeps, 1u), plannedStages(plan)};
+  if (!plan.simulate || context.loopPassLimit == 0) return split;
   uint64_t budget = context.loopPassLimit / 16 * 15; // a margin for what the count may miss
   uint64_t fixed = loopPassesPerDispatch(plan), perSubstep = loopPassesPerSubstep(plan);
   if (fixed + perSubstep > budget) {
@@ -113,9 +128,17 @@ uint32_t substepsPerDispatch(const vk::Context& context, const FramePlan& plan, 
             ", which would leave the strands half-stepped (" + std::to_string(budget) +
             " are allowed, a margin for what the count misses): use fewer " + (pbd ? "iterations, " : "") +
             "particles per strand or colliders, or another device";
-    return 0;
+    return {};
   }
-  return uint32_t(std::min<uint64_t>((budget - fixed) / perSubstep, std::max(plan.substeps, 1u)));
+  uint64_t fit = (budget - fixed) / perSubstep; // substeps a dispatch holds, each counted as a sweep of its own
+  if (split.stages > 0) {
+    // DFTL sweeps every stage whatever a dispatch's substeps (a stage past them costs lavapipe as
+    // much as one in use), so a dispatch holds whole sweeps: fewer stages where one does not fit.
+    split.stages = uint32_t(std::min<uint64_t>(split.stages, fit));
+    fit = fit / split.stages * split.stages;
+  }
+  split.substeps = uint32_t(std::min<uint64_t>(fit, split.substeps));
+  return split;
 }
 
 Simulation createSimulation(const vk::Context& context, const FramePlan& plan, const StrandSet& set,
@@ -132,7 +155,9 @@ Simulation createSimulation(const vk::Context& context, const FramePlan& plan, c
   simulation.headTransforms = planBuffer(context, plan, "head_transforms");
   simulation.maxSubsteps = uint32_t(plan.bufferBytes("head_transforms") / sizeof(glm::mat4));
   std::string unused; // createApp refuses a plan with no substep per dispatch; a test may still step it
-  simulation.substepsPerDispatch = std::max(substepsPerDispatch(context, plan, unused), 1u);
+  DispatchSplit split = dispatchSplit(context, plan, unused);
+  simulation.substepsPerDispatch = std::max(split.substeps, 1u);
+  simulation.stages = split.stages; // 0 where the split failed: the plan's stages stand
   simulation.colliders = planBuffer(context, plan, "colliders");
   simulation.stats = planBuffer(context, plan, "stats");
   if (simulation.strands.buffer) {

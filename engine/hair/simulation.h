@@ -32,6 +32,7 @@ struct Simulation {
   uint32_t particleCount = 0;
   uint32_t maxSubsteps = 0; // the most substeps one recorded frame may have (the head-transform buffer)
   uint32_t substepsPerDispatch = 0; // a frame's substeps go in dispatches of at most this many
+  uint32_t stages = 0;              // DFTL: substeps pipelined through each sweep (DispatchSplit); 0 for PBD
 };
 
 // The loop probe (shaders/loop_probe.glsl), where the device ends a shader invocation's loops after
@@ -43,11 +44,17 @@ vk::Buffer createLoopProbe(const vk::Context& context);
 // command buffer ends with a barrier that makes the shaders' writes visible to the host.
 uint32_t loopProbeCuts(const vk::Buffer& probe);
 
-// How many substeps one dispatch may take on this device: all of a frame's, unless the device ends
-// a shader invocation's loops after a number of passes (vk::Context::loopPassLimit, llvmpipe), where
-// it is as many as an upper bound on one strand's loop passes keeps under that. 0, with the reason,
-// when not even one substep fits: the plan would be stepped wrong, so it must be refused.
-uint32_t substepsPerDispatch(const vk::Context& context, const FramePlan& plan, std::string& error);
+// How a frame goes into dispatches on this device: all its substeps in one, with the plan's DFTL
+// stages, unless the device ends a shader invocation's loops after a number of passes
+// (vk::Context::loopPassLimit, llvmpipe), where a dispatch takes as many substeps as an upper bound
+// on one strand's loop passes keeps under that, and DFTL (which runs every stage of each sweep)
+// whole sweeps of as many stages as fit. `substeps` 0, with the reason, when not even one substep
+// fits: the plan would be stepped wrong, so it must be refused.
+struct DispatchSplit {
+  uint32_t substeps = 0; // at most this many a dispatch
+  uint32_t stages = 0;   // DFTL's substeps pipelined through each sweep; 0 for PBD
+};
+DispatchSplit dispatchSplit(const vk::Context& context, const FramePlan& plan, std::string& error);
 
 Simulation createSimulation(const vk::Context& context, const FramePlan& plan, const StrandSet& set,
                             const std::vector<SphereCollider>& colliders);

@@ -204,7 +204,7 @@ Created createApp(App& app, const AppOptions& options, std::string& error) {
   }
   app.energyFloor = energyFloor(app.scene, app.assets.strands);
   if (!fitsDevice(app.context, app.plan, error)) return Created::BadInput;
-  if (hair::substepsPerDispatch(app.context, app.plan, error) == 0) return Created::BadInput;
+  if (hair::dispatchSplit(app.context, app.plan, error).substeps == 0) return Created::BadInput;
   app.simulation = hair::createSimulation(app.context, app.plan, app.assets.strands, app.scene.colliders);
   app.renderer =
       hair::createRenderer(app.context, app.plan, app.assets.strands, app.assets.headMesh, app.scene, app.simulation);
