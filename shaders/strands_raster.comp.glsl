@@ -170,6 +170,13 @@ void rasterize(uint segment, uint box, uint share) {
     vec3 ndc = quad.clip.xyz / quad.clip.w;
     corner[i] = vec3((ndc.xy * 0.5 + 0.5) * size, ndc.z);
   }
+  // The quad's bounds: a quad wholly nearer than the near plane or beyond the far one has no
+  // sample in the depth range (its depths are the corners' blends), and one off the screen none on
+  // it. Segments by the eye project to huge quads of which nothing shows: without this, a camera
+  // inside the hair spent most of a frame walking them.
+  vec3 lo = min(min(corner[0], corner[1]), min(corner[2], corner[3]));
+  vec3 hi = max(max(corner[0], corner[1]), max(corner[2], corner[3]));
+  if (hi.z < 0.0 || lo.z > 1.0 || any(lessThan(hi.xy, vec2(0.0))) || any(greaterThanEqual(lo.xy, size))) return;
   Triangle triangle0 = setUp(corner[0], corner[1], corner[2]); // the strip's two triangles
   Triangle triangle1 = setUp(corner[2], corner[1], corner[3]);
 
@@ -184,10 +191,11 @@ void rasterize(uint segment, uint box, uint share) {
   vec2 extent = yMajor ? size.yx : size;
   float slope = dq.x != 0.0 ? dq.y / dq.x : 0.0;
   float lineMin = min(q0.x, q1.x), lineMax = max(q0.x, q1.x);
-  int u0 = int(clamp(floor(lineMin - halfExtent.x), 0.0, extent.x));
-  int u1 = int(clamp(floor(lineMax + halfExtent.x), -1.0, extent.x - 1.0));
-  int vLow = int(clamp(floor(min(q0.y, q1.y) - halfExtent.y), 0.0, extent.y));
-  int vHigh = int(clamp(floor(max(q0.y, q1.y) + halfExtent.y), -1.0, extent.y - 1.0));
+  vec2 low = yMajor ? lo.yx : lo.xy, high = yMajor ? hi.yx : hi.xy; // the quad's bounds, in the walk's axes
+  int u0 = int(clamp(floor(low.x), 0.0, extent.x));
+  int u1 = int(clamp(floor(high.x), -1.0, extent.x - 1.0));
+  int vLow = int(clamp(floor(low.y), 0.0, extent.y));
+  int vHigh = int(clamp(floor(high.y), -1.0, extent.y - 1.0));
   float rows = float(vHigh - vLow + 1);
   float span = min(rows, abs(slope) * (1.0 + 2.0 * halfExtent.x) + 2.0 * halfExtent.y + 2.0); // a column's pixels
 #ifdef CHUNK_PASS

@@ -224,7 +224,7 @@ TEST(Render, TheLoopProbeCountsTheWalksTheDeviceCutShort) {
     GTEST_SKIP() << "the device ends no loops early: it has no probe";
   }
   app.renderer.walkBudget = 0; // every walk in place, however long
-  app::renderOffscreen(app, 2);
+  app::renderOffscreen(app, 90); // the hair hanging, as renderScene renders it
   std::string cut = app::loopLimitError(app);
   uint32_t counted = hair::loopProbeCuts(app.renderer.loopProbe);
   app::destroyApp(app);
@@ -236,15 +236,14 @@ TEST(Render, TheLoopProbeCountsTheWalksTheDeviceCutShort) {
   std::printf("walks in place: %u invocations counted; \"%s\"\n", counted, cut.c_str());
 }
 
-// Inside the hair, from the default camera moved to a quarter of its distance: the strands nearest
-// the eye are hundreds of pixels wide and run off the screen. At 1280x720 their walks had asked
-// for more boxes than the 16384 the list of deferred walks then held, so the rest were walked in
-// place and cut short: 2440 invocations in the two frames rendered, which the loop probe counted
-// and `strands render` refused (the cut parts happened to lie off the screen here). The list now
-// holds the segments, room for every one, and the chunk pass cuts each into its boxes: the probe
-// must count nothing, and the image must be the geometry shader's. Measured: 232 segments
-// deferred, mean 0.006 levels, 0.0001% of pixels over 32.
-TEST(Render, ComputeRasterizerInsideTheHairDefersEveryLongWalk) {
+// Inside the hair, from the default camera moved to a quarter of its distance: the segments by the
+// eye project to huge quads, nearer than the near plane or off the screen, of which nothing shows.
+// The raster pass had walked them over the screen: 232 walks deferred at 1280x720, more boxes
+// than the list of deferred walks then held (16384), and the rest, done in place, cut short (2440
+// invocations in the two frames rendered, the loop probe counted; the cut parts lay off the
+// screen). It now drops a quad by its bounds: nothing is deferred, the probe counts nothing, and
+// the image is the geometry shader's. Measured: mean 0.006 levels, 0.0001% of pixels over 32.
+TEST(Render, ComputeRasterizerDropsTheQuadsByTheEye) {
   hair::Scene scene = hair::defaultScene();
   scene.camera.eye = scene.camera.target + (scene.camera.eye - scene.camera.target) * 0.25;
   vk::Rgba8Image images[2];
@@ -259,13 +258,11 @@ TEST(Render, ComputeRasterizerInsideTheHairDefersEveryLongWalk) {
     ASSERT_EQ(app::createApp(app, options, error), app::Created::Ok) << error;
     images[i] = app::renderOffscreen(app, 3);
     EXPECT_EQ(app::loopLimitError(app), "");
-    if (i == 1 && app.context.loopPassLimit != 0) {
+    if (i == 1) {
       std::vector<uint8_t> bytes = vk::downloadBuffer(app.context, app.renderer.chunks);
       gpu::RasterChunksHeader header;
       std::memcpy(&header, bytes.data(), sizeof(header));
-      EXPECT_GT(header.count, 100u) << "segments deferred";
-      std::printf("inside the hair: %u segments deferred, %u groups of boxes the longest\n", header.count,
-                  header.dispatch[0]);
+      EXPECT_EQ(header.count, 0u) << "segments deferred";
     }
     app::destroyApp(app);
     EXPECT_EQ(vk::validationMessageCount(), 0u);
