@@ -285,8 +285,11 @@ void finishFrames(App& app) {
 }
 
 std::string loopLimitError(const App& app) {
-  uint32_t simulation = hair::loopProbeCuts(app.simulation.loopProbe);
-  uint32_t rendering = hair::loopProbeCuts(app.renderer.loopProbe);
+  return loopLimitError(app.context, hair::loopProbeCuts(app.simulation.loopProbe),
+                        hair::loopProbeCuts(app.renderer.loopProbe));
+}
+
+std::string loopLimitError(const vk::Context& context, uint32_t simulation, uint32_t rendering) {
   if (simulation == 0 && rendering == 0) return "";
   std::string where, remedy;
   if (simulation > 0) {
@@ -298,8 +301,8 @@ std::string loopLimitError(const App& app) {
              (rendering == 1 ? "" : "s");
     remedy += (remedy.empty() ? "" : "; ") + std::string("thinner strands or a farther camera, or expansion geometry");
   }
-  return app.context.deviceName + " ended the loops of " + where + " early (it stops an invocation's loops after " +
-         std::to_string(app.context.loopPassLimit) +
+  return context.deviceName + " ended the loops of " + where + " early (it stops an invocation's loops after " +
+         std::to_string(context.loopPassLimit) +
          " passes in all), so the frames are wrong: the split of the work under that limit missed this scene "
          "(please report it, with the scene). Use " +
          remedy + ", or another device";

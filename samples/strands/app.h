@@ -107,6 +107,8 @@ void finishFrames(App& app);
 // the compute rasterizer count the invocations that reached that limit, which the work's split
 // (counted from the shaders' loops) is meant to prevent. Complete after finishFrames.
 std::string loopLimitError(const App& app);
+// The same from the probes' counts (invocations of the simulation and of the compute rasterizer).
+std::string loopLimitError(const vk::Context& context, uint32_t simulation, uint32_t rendering);
 // Restores the initial strand state and the head's rest pose.
 void resetApp(App& app);
 

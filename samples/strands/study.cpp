@@ -1,6 +1,7 @@
 // The study: cases, configurations, one GPU run per pair, and the reports.
 #include "study.h"
 
+#include "app.h"
 #include "plot.h"
 #include "stats.h"
 
@@ -402,12 +403,8 @@ int runStudy(const Options& options) {
       std::printf("[%zu/%zu] %s, %s, %u substeps, %u iterations: %.3f ms, error %.3g\n", ++done, total, c.name.c_str(),
                   config.family.c_str(), config.substeps, config.iterations, r.gpuMedianMs, headlineError(r));
       std::fflush(stdout);
-      if (r.loopCuts > 0) {
-        std::fprintf(stderr,
-                     "strands study: %s ended the loops of %u simulation shader invocations early in that run (it "
-                     "stops an invocation's loops after %u passes in all): its results are wrong, and nothing was "
-                     "written; please report it\n",
-                     context.deviceName.c_str(), r.loopCuts, context.loopPassLimit);
+      if (std::string cut = loopLimitError(context, r.loopCuts, 0); !cut.empty()) {
+        std::fprintf(stderr, "strands study: that run: %s; nothing was written\n", cut.c_str());
         vk::destroyContext(context);
         return kExitFailure;
       }
