@@ -103,6 +103,23 @@ TEST(Cli, TheSceneLineSaysWhenTheGuardAddsSubsteps) {
       << result.output;
 }
 
+// The scene line gives the MSAA samples used, and when the device has fewer than were asked for,
+// says so: 8 asked is the device's highest count up to 8 (lavapipe: 4 of 1 and 4).
+TEST(Cli, TheSceneLineSaysWhenTheDeviceHasFewerSamples) {
+  std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/msaa8.png";
+  CommandResult result =
+      runStrands("render --frames 1 --strands 10 --width 64 --height 64 --msaa 8 --out '" + path + "'");
+  EXPECT_EQ(result.status, 0) << result.output;
+  if (result.output.find("64x64, 8x MSAA\n") == std::string::npos) {
+    EXPECT_NE(result.output.find("x MSAA (8 asked; "), std::string::npos) << result.output;
+    EXPECT_NE(result.output.find(" offers 1"), std::string::npos) << result.output;
+  }
+  if (result.output.find("llvmpipe") != std::string::npos)
+    EXPECT_NE(result.output.find("64x64, 4x MSAA (8 asked; "), std::string::npos) << result.output;
+  result = runStrands("render --frames 1 --strands 10 --width 64 --height 64 --msaa 1 --out '" + path + "'");
+  EXPECT_NE(result.output.find("64x64, 1x MSAA\n"), std::string::npos) << result.output;
+}
+
 // An output that cannot be written is refused before the run (status 2), and nothing is written.
 TEST(Cli, AFailedWriteLeavesNoFile) {
   std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/no-such-dir/out.png";

@@ -62,10 +62,22 @@ void printSceneLine(const App& app) {
   std::string raised = substeps != scene.solver.substeps
                            ? " (raised from " + std::to_string(scene.solver.substeps) + " by solver.max_substep)"
                            : "";
-  std::printf("scene: %u strands, %u particles, %u substeps of %.3f ms%s, %ux%u, %ux MSAA\n",
+  // The device's highest sample count up to the one asked for: say so when it is fewer.
+  unsigned samples = unsigned(app.renderer.target.samples);
+  std::string lowered;
+  if (samples != scene.msaa) {
+    std::vector<std::string> offered;
+    for (unsigned count = 1; count <= 64; count *= 2)
+      if (app.context.colorDepthSampleCounts & count) offered.push_back(std::to_string(count));
+    lowered = " (" + std::to_string(scene.msaa) + " asked; " + app.context.deviceName + " offers ";
+    for (size_t i = 0; i < offered.size(); ++i)
+      lowered += (i == 0 ? "" : i + 1 == offered.size() ? " and " : ", ") + offered[i];
+    lowered += ")";
+  }
+  std::printf("scene: %u strands, %u particles, %u substeps of %.3f ms%s, %ux%u, %ux MSAA%s\n",
               app.assets.strands.strandCount(), app.assets.strands.particleCount(), substeps,
-              1e3 * scene.solver.frameSeconds / substeps, raised.c_str(), scene.width, scene.height,
-              unsigned(app.renderer.target.samples));
+              1e3 * scene.solver.frameSeconds / substeps, raised.c_str(), scene.width, scene.height, samples,
+              lowered.c_str());
 }
 
 // The CPU baseline: the same step (the reference, the very algorithm of the shader, in float as the
