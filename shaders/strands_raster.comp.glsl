@@ -180,8 +180,9 @@ void rasterize(uint segment, uint box, uint share) {
   Triangle triangle0 = setUp(corner[0], corner[1], corner[2]); // the strip's two triangles
   Triangle triangle1 = setUp(corner[2], corner[1], corner[3]);
 
-  // Walk the centre line's major axis u one pixel column (or row) at a time; in each, the minor
-  // axis v spans the centre line over that column, widened by the quad's half-extent across.
+  // Walk the centre line's major axis u one pixel column (or row) at a time, within the quad's
+  // bounds; in each, the minor axis v spans the centre line over that column, widened by the
+  // quad's half-extent across.
   vec2 centre0 = 0.5 * (corner[0].xy + corner[1].xy), centre1 = 0.5 * (corner[2].xy + corner[3].xy);
   vec2 delta = centre1 - centre0;
   bool yMajor = abs(delta.y) > abs(delta.x);
