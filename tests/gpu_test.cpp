@@ -151,14 +151,17 @@ hair::Scene xpbdPastTheLoopLimit() {
   return scene;
 }
 
-// DFTL with 64 spheres (the most a scene lists; 63 of them out of reach) and 256 particles, 8
+// DFTL with 64 spheres (the most a scene lists; 63 of them out of reach) and 192 particles, 8
 // substeps: each particle takes every sphere in turn in every pipelined stage, and lavapipe runs
-// every stage of a sweep whatever a dispatch's substeps, so 4 stages in dispatches of 2 substeps
-// were cut short (the loop probe counted 1600 invocations in two frames of `strands bench` with 200
-// strands). A dispatch now holds whole sweeps of as many stages as fit.
+// every stage of a sweep whatever a dispatch's substeps, so the plan's 4 stages in smaller
+// dispatches were cut short (the loop probe counted 1600 invocations in two frames of `strands
+// bench` at 256 particles with 200 strands). And a strand reset in a sweep (a root jump) steps the
+// dispatch's later substeps again one at a time, which cut dispatches of 3 (16 of 16 strands, a
+// root jump at the first substep). A dispatch now holds whole sweeps of as many stages as fit
+// with room for that.
 hair::Scene dftlPastTheLoopLimit() {
   hair::Scene scene = hair::defaultScene();
-  scene.strands.particlesPerStrand = 256;
+  scene.strands.particlesPerStrand = 192;
   scene.solver.substeps = 8;
   for (uint32_t i = 1; i < 64; ++i)
     scene.colliders.push_back({{10.0 + i, 10.0, 10.0}, 0.01}); // none reached
@@ -167,26 +170,31 @@ hair::Scene dftlPastTheLoopLimit() {
 
 // llvmpipe ends every loop of a shader invocation after 65535 passes in all, silently, which cut
 // XPBD with 300 iterations short after 13 of 14 substeps (the strand left half-stepped: 3 mm off
-// in the first frame, 0.45 m and 21 mm inside the head after 30), and the DFTL frame above too.
+// in the first frame, 0.45 m and 21 mm inside the head after 30), and the DFTL frames above too.
 // The frame now goes in as many dispatches as the loop-pass count needs (12 substeps and 2 for
-// XPBD, on lavapipe; four of 2 substeps with 2 stages for DFTL), and each frame must be the CPU
-// reference's step in float, the GPU's precision, from the same state: XPBD within 1e-6 of the
-// strand length (measured 0, to the bit, on lavapipe; the double step is 8e-5 m from it), DFTL
-// within 1e-5 of it, the frame-by-frame tests' bound (measured 1.4e-6 m, where one dispatch of 8
-// substeps at 128 particles is 1.3e-6 m: DFTL's float rounding differs between the GPU and the CPU,
-// and grows with the strand). The loop probe must count nothing.
+// XPBD, on lavapipe; four of 2 substeps with 2 stages for DFTL, also with a root jump of 1 m at each
+// frame's first substep, which resets every strand), and each frame must be the CPU reference's
+// step in float, the GPU's precision, from the same state: XPBD within 1e-6 of the strand length
+// (measured 0, to the bit, on lavapipe; the double step is 8e-5 m from it), DFTL within 1e-5 of
+// it, the frame-by-frame tests' bound (measured 1.0e-6 m; one dispatch of 8 substeps at 128
+// particles is 1.3e-6 m from it: DFTL's float rounding differs between the GPU and the CPU, and
+// grows with the strand), and 2e-5 with the resets (measured 2.1e-6 m). The loop probe must count
+// nothing: dispatches of 3 with 3 stages, as before the reset was counted, cut 128 invocations.
 TEST_F(GpuTest, AFrameBeyondTheDevicesLoopLimitIsStillWhole) {
   struct Case {
     const char* name;
     hair::Scene scene;
     uint32_t substepsPerDispatch, stages; // on a device with llvmpipe's limit
     double tolerance;                     // of the strand length
+    bool rootJump = false;                // 1 m at each frame's first substep, with the stats on
   };
   for (const Case& c : {Case{"xpbd, 300 iterations x 14 substeps", xpbdPastTheLoopLimit(), 12, 0, 1e-6},
-                        Case{"dftl, 64 spheres x 256 particles x 8 substeps", dftlPastTheLoopLimit(), 2, 2, 1e-5}}) {
+                        Case{"dftl, 64 spheres x 192 particles x 8 substeps", dftlPastTheLoopLimit(), 2, 2, 1e-5},
+                        Case{"dftl, the same with a root jump", dftlPastTheLoopLimit(), 2, 2, 2e-5, true}}) {
     const hair::Scene& scene = c.scene;
     hair::StrandSet set = capSet(scene, 64);
-    hair::Simulation simulation = simulationFor(context, scene, set);
+    hair::Simulation simulation =
+        simulationFor(context, scene, set, c.rootJump); // with the stats, as `bench --diagnostics`
     if (context.loopPassLimit != 0) {
       EXPECT_EQ(simulation.substepsPerDispatch, c.substepsPerDispatch) << c.name;
       EXPECT_EQ(simulation.stages, c.stages) << c.name;
@@ -201,6 +209,9 @@ TEST_F(GpuTest, AFrameBeyondTheDevicesLoopLimitIsStillWhole) {
       for (const glm::vec4& t : downloadTangents(context, simulation.tangents))
         reference.tangents.push_back(glm::vec3(t));
       std::vector<hair::StepInput> steps = hair::frameSteps(scene, frame);
+      if (c.rootJump && frame == 0)
+        for (hair::StepInput& step : steps)
+          step.headTransform = glm::translate(glm::dmat4(1.0), glm::dvec3(1.0, 0.0, 0.0)) * step.headTransform;
       stepOnGpu(context, simulation, steps);
       for (const hair::StepInput& step : steps)
         hair::referenceStep(reference, set, step, scene.colliders);

@@ -133,9 +133,13 @@ DispatchSplit dispatchSplit(const vk::Context& context, const FramePlan& plan, s
   uint64_t fit = (budget - fixed) / perSubstep; // substeps a dispatch holds, each counted as a sweep of its own
   if (split.stages > 0) {
     // DFTL sweeps every stage whatever a dispatch's substeps (a stage past them costs lavapipe as
-    // much as one in use), so a dispatch holds whole sweeps: fewer stages where one does not fit.
-    split.stages = uint32_t(std::min<uint64_t>(split.stages, fit));
-    fit = fit / split.stages * split.stages;
+    // much as one in use), and a strand reset in the sweep (a root jump, a non-finite value) steps
+    // the later substeps again, one at a time: k substeps in sweeps of S stages cost up to
+    // ceil(k / S) * S + k - 1 substeps' passes. So a dispatch holds whole sweeps of k <= (fit + 1) / 2
+    // substeps, and fewer stages where that is fewer than the plan's.
+    uint64_t most = (fit + 1) / 2;
+    split.stages = uint32_t(std::min<uint64_t>(split.stages, most));
+    fit = most / split.stages * split.stages;
   }
   split.substeps = uint32_t(std::min<uint64_t>(fit, split.substeps));
   return split;
