@@ -93,6 +93,31 @@ TEST(Cli, AStepLavapipeWouldCutShortIsRefused) {
   EXPECT_FALSE(std::ifstream(path + ".png").good());
 }
 
+// A frame lavapipe's loop limit splits says so, in the scene line and in the bench JSON: XPBD with
+// 300 iterations x 14 substeps goes in dispatches of 12 and 2 there (one elsewhere).
+TEST(Cli, ASplitFrameIsReported) {
+  std::string scene = std::string(STRANDS_TEST_OUTPUT_DIR) + "/xpbd_300_iterations.json";
+  std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/split.json";
+  std::ofstream(scene) << R"({"solver": {"method": "xpbd", "iterations": 300, "substeps": 14}})";
+  CommandResult result = runStrands("bench --scene '" + scene +
+                                    "' --strands 10 --frames 1 --warmup 0 --width 16 "
+                                    "--height 16 --json '" +
+                                    path + "'");
+  ASSERT_EQ(result.status, 0) << result.output;
+  nlohmann::json json = nlohmann::json::parse(std::ifstream(path));
+  EXPECT_EQ(json["substeps"], 14);
+  EXPECT_EQ(json["dftl_stages"], 0); // XPBD steps its substeps one at a time
+  if (result.output.find("device: llvmpipe") == std::string::npos) {
+    EXPECT_EQ(json["dispatches_per_frame"], 1) << result.output;
+    return;
+  }
+  EXPECT_EQ(json["substeps_per_dispatch"], 12);
+  EXPECT_EQ(json["dispatches_per_frame"], 2);
+  EXPECT_NE(result.output.find("14 substeps of 1.190 ms in 2 dispatches of up to 12 (the device's loop limit)"),
+            std::string::npos)
+      << result.output;
+}
+
 // The scene line gives the substeps the frame takes, with the guard's share.
 TEST(Cli, TheSceneLineSaysWhenTheGuardAddsSubsteps) {
   std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/guarded.png";
@@ -157,6 +182,9 @@ TEST(Cli, BenchWritesMedianAndP95PerPass) {
   EXPECT_EQ(json["strands"], 300);
   EXPECT_EQ(json["particles"], 300 * 16);
   EXPECT_EQ(json["substeps"], 4);
+  EXPECT_EQ(json["substeps_per_dispatch"], 4); // the default scene: one dispatch a frame, on any device
+  EXPECT_EQ(json["dispatches_per_frame"], 1);
+  EXPECT_EQ(json["dftl_stages"], 4);
   EXPECT_EQ(json["scene"]["solver"]["method"], "dftl");
   EXPECT_EQ(json["scene"]["strands"]["count"], 300);
   EXPECT_EQ(json["scene"]["output"]["expansion"], json["expansion"]);

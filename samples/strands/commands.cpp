@@ -62,6 +62,11 @@ void printSceneLine(const App& app) {
   std::string raised = substeps != scene.solver.substeps
                            ? " (raised from " + std::to_string(scene.solver.substeps) + " by solver.max_substep)"
                            : "";
+  // On a device that caps an invocation's loop passes, a frame may take several dispatches.
+  uint32_t perDispatch = app.simulation.substepsPerDispatch;
+  if (app.plan.simulate && perDispatch > 0 && perDispatch < substeps)
+    raised += " in " + std::to_string((substeps + perDispatch - 1) / perDispatch) + " dispatches of up to " +
+              std::to_string(perDispatch) + " (the device's loop limit)";
   // The device's highest sample count up to the one asked for: say so when it is fewer.
   unsigned samples = unsigned(app.renderer.target.samples);
   std::string lowered;
@@ -228,6 +233,12 @@ int runBench(const Options& options) {
   result["particles"] = app.assets.strands.particleCount();
   result["substeps"] = hair::effectiveSubsteps(app.scene.solver); // what each frame takes, the guard's included
   result["frame_seconds"] = app.scene.solver.frameSeconds;
+  if (app.plan.simulate) { // how the device takes a frame: dispatches, and DFTL's pipelined stages (0: PBD)
+    uint32_t perDispatch = std::max(app.simulation.substepsPerDispatch, 1u);
+    result["substeps_per_dispatch"] = perDispatch;
+    result["dispatches_per_frame"] = (hair::effectiveSubsteps(app.scene.solver) + perDispatch - 1) / perDispatch;
+    result["dftl_stages"] = app.simulation.stages;
+  }
   result["width"] = app.scene.width;
   result["height"] = app.scene.height;
   result["msaa_samples"] = unsigned(app.renderer.target.samples);
