@@ -118,12 +118,18 @@ TEST(Cli, ASplitFrameIsReported) {
       << result.output;
 }
 
+// A one-frame render of 10 strands at 64x64 with `flags`, for what its scene line says.
+CommandResult smallRender(const std::string& flags) {
+  std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/scene_line.png";
+  CommandResult result =
+      runStrands("render --frames 1 --strands 10 --width 64 --height 64 " + flags + " --out '" + path + "'");
+  EXPECT_EQ(result.status, 0) << result.output;
+  return result;
+}
+
 // The scene line gives the substeps the frame takes, with the guard's share.
 TEST(Cli, TheSceneLineSaysWhenTheGuardAddsSubsteps) {
-  std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/guarded.png";
-  CommandResult result =
-      runStrands("render --frames 1 --strands 10 --width 64 --height 64 --dt 0.05 --out '" + path + "'");
-  EXPECT_EQ(result.status, 0) << result.output;
+  CommandResult result = smallRender("--dt 0.05");
   EXPECT_NE(result.output.find("6 substeps of 8.333 ms (raised from 4 by solver.max_substep)"), std::string::npos)
       << result.output;
 }
@@ -131,17 +137,14 @@ TEST(Cli, TheSceneLineSaysWhenTheGuardAddsSubsteps) {
 // The scene line gives the MSAA samples used, and when the device has fewer than were asked for,
 // says so: 8 asked is the device's highest count up to 8 (lavapipe: 4 of 1 and 4).
 TEST(Cli, TheSceneLineSaysWhenTheDeviceHasFewerSamples) {
-  std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/msaa8.png";
-  CommandResult result =
-      runStrands("render --frames 1 --strands 10 --width 64 --height 64 --msaa 8 --out '" + path + "'");
-  EXPECT_EQ(result.status, 0) << result.output;
+  CommandResult result = smallRender("--msaa 8");
   if (result.output.find("64x64, 8x MSAA\n") == std::string::npos) {
     EXPECT_NE(result.output.find("x MSAA (8 asked; "), std::string::npos) << result.output;
     EXPECT_NE(result.output.find(" offers 1"), std::string::npos) << result.output;
   }
   if (result.output.find("llvmpipe") != std::string::npos)
     EXPECT_NE(result.output.find("64x64, 4x MSAA (8 asked; "), std::string::npos) << result.output;
-  result = runStrands("render --frames 1 --strands 10 --width 64 --height 64 --msaa 1 --out '" + path + "'");
+  result = smallRender("--msaa 1");
   EXPECT_NE(result.output.find("64x64, 1x MSAA\n"), std::string::npos) << result.output;
 }
 
