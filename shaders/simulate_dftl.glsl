@@ -79,17 +79,23 @@ vec3 leaveCrease(vec3 leader, float len, vec3 q, uint row, uint mover) {
 // there is nothing to skip, and the tests would cost more than they save. With more than 32, where
 // Mesa 22.3.6 no longer unrolls nextCollider's loop, lavapipe ran that loop wrong (a frame 12 mm
 // off the reference with 33 spheres, 32 of them far away; every sphere in turn is right), so past
-// kFoundSpheresMax every sphere is collided with in turn, as the CPU reference does.
+// kFoundSpheresMax every sphere is collided with in turn, as the CPU reference does, and the
+// crease left the same way.
 vec3 settleParticle(vec3 leader, vec3 old, vec3 v, float len, vec3 direction, uint row, out vec3 correction) {
   vec3 predicted = predictPosition(old, v);
   vec3 q = leader + len * safeNormalize(predicted - leader, direction);
   correction = q - predicted;
 #ifdef COLLIDERS
+  uint mover = kColliderCount; // the last sphere that moved q
   if (kColliderCount == 1u || kColliderCount > kFoundSpheresMax) {
-    for (uint c = 0u; c < kColliderCount; ++c) q = collideParticle(leader, old, q, len, direction, spheres[row][c]);
+    for (uint c = 0u; c < kColliderCount; ++c) {
+      vec3 before = q;
+      q = collideParticle(leader, old, q, len, direction, spheres[row][c]);
+      mover = q != before ? c : mover;
+    }
+    if (kCreases) q = leaveCrease(leader, len, q, row, mover);
     return q;
   }
-  uint mover = kColliderCount; // the last sphere that moved q
   for (uint c = nextCollider(row, old, q, 0u); c < kColliderCount;) {
     vec4 sphere = spheres[row][0];
     for (uint k = 1u; k < kColliderCount; ++k) sphere = k == c ? spheres[row][k] : sphere; // selects

@@ -22,7 +22,8 @@ using namespace test;
 // particle does not touch and must still resolve the others in order, and the creases where the
 // neck and shoulder spheres overlap (the GPU without them is 30 mm off); and with 29 more far away
 // (33 in all), past the 32 up to which Mesa unrolls the loops over spheres, where lavapipe ran the
-// skipping wrong (12 mm off in frame 3) and every sphere is now taken in turn.
+// skipping wrong (12 mm off in frame 3) and every sphere is now taken in turn, the creases still
+// resolved (without them there too: 29.5 mm off).
 struct SolverCase {
   const char* name;
   hair::SolverMethod method;
@@ -163,12 +164,23 @@ hair::Scene dftlPastTheLoopLimit() {
   return scene;
 }
 
+// The same with the shoulders' three spheres in place of three far ones: they overlap the head's,
+// so each particle also looks for a crease over the 64 spheres.
+hair::Scene dftlWithShoulders() {
+  hair::Scene scene = dftlPastTheLoopLimit();
+  scene.colliders.resize(scene.colliders.size() - 3);
+  addShoulders(scene);
+  return scene;
+}
+
 // llvmpipe ends every loop of a shader invocation after 65535 passes in all, silently, which cut
 // XPBD with 300 iterations short after 13 of 14 substeps (the strand left half-stepped: 3 mm off
 // in the first frame, 0.45 m and 21 mm inside the head after 30), and the DFTL frames above too.
 // The frame now goes in as many dispatches as the loop-pass count needs (12 substeps and 2 for
 // XPBD, on lavapipe; four of 2 substeps with 2 stages for DFTL, also with a root jump of 1 m at each
-// frame's first substep, which resets every strand), and each frame must be the CPU reference's
+// frame's first substep, which resets every strand; eight of 1 where the shoulders' spheres are
+// among the 64, as their creases take another pass over every sphere at each particle: in four of
+// 2, the root jump's frames were cut, 0.36 m off), and each frame must be the CPU reference's
 // step in float, the GPU's precision, from the same state: XPBD within 1e-6 of the strand length
 // (measured 0, to the bit, on lavapipe; the double step is 8e-5 m from it), DFTL within 1e-5 of
 // it, the frame-by-frame tests' bound (measured 1.0e-6 m; one dispatch of 8 substeps at 128
@@ -185,7 +197,9 @@ TEST_F(GpuTest, AFrameBeyondTheDevicesLoopLimitIsStillWhole) {
   };
   for (const Case& c : {Case{"xpbd, 300 iterations x 14 substeps", xpbdPastTheLoopLimit(), 12, 0, 1e-6},
                         Case{"dftl, 64 spheres x 192 particles x 8 substeps", dftlPastTheLoopLimit(), 2, 2, 1e-5},
-                        Case{"dftl, the same with a root jump", dftlPastTheLoopLimit(), 2, 2, 2e-5, true}}) {
+                        Case{"dftl, the same with a root jump", dftlPastTheLoopLimit(), 2, 2, 2e-5, true},
+                        Case{"dftl, the same with the shoulders' creases", dftlWithShoulders(), 1, 1, 1e-5},
+                        Case{"dftl, the creases with a root jump", dftlWithShoulders(), 1, 1, 2e-5, true}}) {
     const hair::Scene& scene = c.scene;
     hair::StrandSet set = capSet(scene, 64);
     hair::Simulation simulation =

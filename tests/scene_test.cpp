@@ -207,8 +207,8 @@ TEST(FramePlan, VertexExpansionHasNoGeometryShader) {
 }
 
 // DFTL resolves the creases of overlapping spheres only where two overlap (the neck and shoulder
-// spheres do; the head alone, or two spheres apart, compile the crease code out), and never past
-// 16 spheres, where each is taken in turn.
+// spheres do; the head alone, or two spheres apart, compile the crease code out), past 16 spheres
+// too, where each is taken in turn.
 TEST(FramePlan, CreasesArePlannedOnlyWhereSpheresOverlap) {
   auto creases = [](const hair::Scene& scene) {
     hair::SceneAssets assets;
@@ -231,7 +231,9 @@ TEST(FramePlan, CreasesArePlannedOnlyWhereSpheresOverlap) {
   for (int far = 0; far < 15; ++far)
     scene.colliders.push_back({glm::dvec3(1.0 + far, 0.0, 0.0), 0.01});
   EXPECT_EQ(scene.colliders.size(), 17u);
-  EXPECT_EQ(creases(scene), 0u); // past 16 spheres
+  EXPECT_EQ(creases(scene), 1u);                          // past 16 spheres, taken in turn
+  scene.colliders[1].centre = glm::dvec3(0.0, -0.3, 0.0); // 17 spheres, none overlapping
+  EXPECT_EQ(creases(scene), 0u);
 }
 
 // The compute rasterizer: three dispatches instead of the strand draw, a visibility buffer of one

@@ -1,8 +1,6 @@
 // The default scene, transforms and the head's motion.
 #include "scene.h"
 
-#include "shared.h"
-
 #include <glm/gtc/matrix_transform.hpp>
 #include <glm/gtc/quaternion.hpp>
 
@@ -99,7 +97,6 @@ std::string substepGuardError(const Solver& solver) {
 }
 
 bool dftlResolvesCreases(const std::vector<SphereCollider>& colliders) {
-  if (colliders.size() < 2 || colliders.size() > gpu::kFoundSpheresMax) return false;
   for (size_t a = 0; a < colliders.size(); ++a)
     for (size_t b = a + 1; b < colliders.size(); ++b)
       if (glm::length(colliders[a].centre - colliders[b].centre) <

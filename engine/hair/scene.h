@@ -53,9 +53,7 @@ struct SphereCollider {
 };
 
 // Whether DFTL's sweep resolves the creases of overlapping spheres (shaders/simulate_dftl.glsl,
-// leaveCrease): two of the colliders overlap, and there are at most gpu::kFoundSpheresMax (16;
-// past that, every sphere is taken in turn and no crease is resolved). The plan and the CPU
-// reference both ask this.
+// leaveCrease): two of the colliders overlap. The plan and the CPU reference both ask this.
 bool dftlResolvesCreases(const std::vector<SphereCollider>& colliders);
 
 enum class SolverMethod { Dftl, Ftl, PbdGaussSeidel, PbdJacobi, Xpbd };

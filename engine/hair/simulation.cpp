@@ -57,13 +57,25 @@ void createPipeline(const vk::Context& context, const FramePlan& plan, Simulatio
   vkDestroyShaderModule(context.device, shader, nullptr);
 }
 
+// A specialization constant of the simulate pipeline, as planned (0 where it is absent: "stages",
+// DFTL's substeps pipelined through one sweep, is 0 for the PBD solvers).
+uint32_t simulateConstant(const FramePlan& plan, const std::string& name) {
+  const PipelinePlan* simulate = plan.pipeline("simulate");
+  if (!simulate) return 0;
+  for (const auto& [constant, value] : simulate->constants)
+    if (constant == name) return value;
+  return 0;
+}
+
 // The loop passes (over every loop, nested or not) that one strand's invocation of simulate.comp
 // makes, counted from the shaders' loops: per substep, and once per dispatch. Measured on
 // lavapipe (GpuTest.AFrameBeyondTheDevicesLoopLimitIsStillWhole and the runs in the README): a
 // loop over the colliders with a constant trip count is unrolled, and so costs no pass, up to 32
 // colliders, and not at 33; DFTL's loop over the spheres a particle touches (2 to 16 spheres:
 // simulate_dftl.glsl) runs at least once, and is counted as four passes (a particle inside four
-// spheres at once) or one per sphere if fewer.
+// spheres at once) or one per sphere if fewer. Past 32 spheres, the crease's loop over them
+// (leaveCrease) counts as much as the collisions' (uncounted, it cut the frames with a root jump:
+// GpuTest.AFrameBeyondTheDevicesLoopLimitIsStillWhole).
 uint64_t colliderLoopPasses(uint64_t colliders) { return colliders > 32 ? colliders : 0; }
 
 uint64_t loopPassesPerSubstep(const FramePlan& plan) {
@@ -72,8 +84,10 @@ uint64_t loopPassesPerSubstep(const FramePlan& plan) {
   uint64_t reset = n; // resetToRestPose, as if every substep reset the strand
   if (!isPbdFamily(plan.solver)) {
     // The sweep (counted whole, as if each substep had its own), and per particle the loop over
-    // the spheres it touches (its scans and picks unrolled), or over every sphere past 16.
-    uint64_t perParticle = colliders > gpu::kFoundSpheresMax ? scan
+    // the spheres it touches (its scans and picks unrolled), or over every sphere past 16, and
+    // then over every sphere for a crease.
+    uint64_t creases = simulateConstant(plan, "creases") ? scan : 0;
+    uint64_t perParticle = colliders > gpu::kFoundSpheresMax ? scan + creases
                            : colliders > 1                   ? std::min<uint64_t>(colliders, 4)
                                                              : 0;
     return (n + 4) + n * perParticle + reset + 2 + scan;
@@ -104,17 +118,8 @@ uint32_t loopProbeCuts(const vk::Buffer& probe) {
   return probe.mapped ? static_cast<const gpu::LoopProbe*>(probe.mapped)->cut : 0u;
 }
 
-// DFTL's substeps pipelined through one sweep, as planned (0 for the PBD solvers).
-uint32_t plannedStages(const FramePlan& plan) {
-  const PipelinePlan* simulate = plan.pipeline("simulate");
-  if (!simulate) return 0;
-  for (const auto& [name, value] : simulate->constants)
-    if (name == "stages") return value;
-  return 0;
-}
-
 DispatchSplit dispatchSplit(const vk::Context& context, const FramePlan& plan, std::string& error) {
-  DispatchSplit split = {std::max(plan.substeps, 1u), plannedStages(plan)};
+  DispatchSplit split = {std::max(plan.substeps, 1u), simulateConstant(plan, "stages")};
   if (!plan.simulate || context.loopPassLimit == 0) return split;
   uint64_t budget = context.loopPassLimit / 16 * 15; // a margin for what the count may miss
   uint64_t fixed = loopPassesPerDispatch(plan), perSubstep = loopPassesPerSubstep(plan);
