@@ -93,17 +93,16 @@ vec3 settleParticle(vec3 leader, vec3 old, vec3 v, float len, vec3 direction, ui
       q = collideParticle(leader, old, q, len, direction, spheres[row][c]);
       mover = q != before ? c : mover;
     }
-    if (kCreases) q = leaveCrease(leader, len, q, row, mover);
-    return q;
-  }
-  for (uint c = nextCollider(row, old, q, 0u); c < kColliderCount;) {
-    vec4 sphere = spheres[row][0];
-    for (uint k = 1u; k < kColliderCount; ++k) sphere = k == c ? spheres[row][k] : sphere; // selects
-    vec3 before = q;
-    q = collideParticle(leader, old, q, len, direction, sphere);
-    mover = q != before ? c : mover;
-    c = nextCollider(row, old, q, c + 1u);
-    if (c >= kColliderCount) break; // the end tested at the bottom too (strands_raster.comp.glsl)
+  } else {
+    for (uint c = nextCollider(row, old, q, 0u); c < kColliderCount;) {
+      vec4 sphere = spheres[row][0];
+      for (uint k = 1u; k < kColliderCount; ++k) sphere = k == c ? spheres[row][k] : sphere; // selects
+      vec3 before = q;
+      q = collideParticle(leader, old, q, len, direction, sphere);
+      mover = q != before ? c : mover;
+      c = nextCollider(row, old, q, c + 1u);
+      if (c >= kColliderCount) break; // the end tested at the bottom too (strands_raster.comp.glsl)
+    }
   }
   if (kCreases) q = leaveCrease(leader, len, q, row, mover);
 #endif
