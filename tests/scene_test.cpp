@@ -142,9 +142,8 @@ TEST(FramePlan, DefaultSceneHasCollisionTheHeadSphereAndBothLobes) {
 // needs more than one chunk; the PBD family steps substeps one at a time and has neither constant.
 TEST(FramePlan, DftlStagesFollowTheSubsteps) {
   auto constant = [](const hair::FramePlan& plan, const std::string& name) -> int64_t {
-    for (const auto& [key, value] : plan.pipeline("simulate")->constants)
-      if (key == name) return value;
-    return -1;
+    std::optional<uint32_t> value = plan.pipeline("simulate")->constant(name);
+    return value ? int64_t(*value) : -1;
   };
   for (auto [substeps, stages, chunked] :
        {std::tuple{2u, 2, 0}, {3u, 3, 0}, {4u, 4, 0}, {5u, 3, 1}, {7u, 4, 1}, {8u, 4, 1}, {9u, 3, 1}, {13u, 4, 1}}) {
@@ -215,9 +214,7 @@ TEST(FramePlan, CreasesArePlannedOnlyWhereSpheresOverlap) {
     std::string error;
     EXPECT_TRUE(hair::loadSceneAssets(scene, assets, error)) << error;
     hair::FramePlan plan = hair::makePlan(scene, assets.strands, assets.headMesh, 4);
-    for (const auto& [name, value] : plan.pipeline("simulate")->constants)
-      if (name == "creases") return value;
-    return 0u;
+    return plan.pipeline("simulate")->constant("creases").value_or(0u);
   };
   hair::Scene scene = hair::defaultScene();
   EXPECT_EQ(creases(scene), 0u);                                 // the head alone

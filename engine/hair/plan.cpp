@@ -134,6 +134,12 @@ uint64_t FramePlan::bufferBytes(const std::string& name) const {
   return 0;
 }
 
+std::optional<uint32_t> PipelinePlan::constant(const std::string& name) const {
+  for (const auto& [key, value] : constants)
+    if (key == name) return value;
+  return std::nullopt;
+}
+
 const PipelinePlan* FramePlan::pipeline(const std::string& name) const {
   for (const PipelinePlan& entry : pipelines)
     if (entry.name == name) return &entry;

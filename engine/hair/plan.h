@@ -14,6 +14,7 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
@@ -31,6 +32,8 @@ struct PipelinePlan {
   std::string name;
   std::vector<std::string> shaders;
   std::vector<std::pair<std::string, uint32_t>> constants; // specialization constants
+
+  std::optional<uint32_t> constant(const std::string& name) const; // nullopt when not specialized
 };
 
 struct PassPlan {

@@ -61,10 +61,7 @@ void createPipeline(const vk::Context& context, const FramePlan& plan, Simulatio
 // DFTL's substeps pipelined through one sweep, is 0 for the PBD solvers).
 uint32_t simulateConstant(const FramePlan& plan, const std::string& name) {
   const PipelinePlan* simulate = plan.pipeline("simulate");
-  if (!simulate) return 0;
-  for (const auto& [constant, value] : simulate->constants)
-    if (constant == name) return value;
-  return 0;
+  return simulate ? simulate->constant(name).value_or(0u) : 0u;
 }
 
 // The loop passes (over every loop, nested or not) that one strand's invocation of simulate.comp
