@@ -104,6 +104,15 @@ vec3 collideSphere(vec3 a, vec3 q, float len, vec3 centre, float radius) {
   return centre + safeNormalize(fromCentre, vec3(0.0, 1.0, 0.0)) * radius;
 }
 
+// The tangent at `current`: the direction from its neighbour before to its neighbour after, or
+// `fallback` (the tangent before it) where the strand folds back on itself there, so that the two
+// neighbours nearly meet and the direction between them would be rounding.
+vec3 strandTangent(vec3 previous, vec3 current, vec3 next, vec3 fallback) {
+  vec3 across = next - previous, after = next - current, before = current - previous;
+  return dot(across, across) > 1e-4 * (dot(after, after) + dot(before, before)) ? safeNormalize(across, fallback)
+                                                                               : fallback;
+}
+
 // Where a free particle at `old` with velocity `v` is after a substep under gravity alone.
 vec3 predictPosition(vec3 old, vec3 v) {
   float dt = frame.gravityDt.w;

@@ -128,7 +128,7 @@ void sweepChunk(Strand strand, uint first, int n, uint base, bool firstChunk, bo
         }
         if (i == 0) beforePrevious = p;
         if (i >= 1) { // tangent i - 1, as writeTangents: from particle i - 2 (0 at the root) to i
-          vec3 tangent = safeNormalize(p - (i >= 2 ? beforePrevious : previous), fallback);
+          vec3 tangent = strandTangent(i >= 2 ? beforePrevious : previous, previous, p, fallback);
           tangents[first + i - 1] = packUnitVector(tangent);
           fallback = tangent;
           beforePrevious = previous;
@@ -138,7 +138,7 @@ void sweepChunk(Strand strand, uint first, int n, uint base, bool firstChunk, bo
     }
     if (t == n + lag) break; // the end tested at the bottom too (strands_raster.comp.glsl says why)
   }
-  if (lastChunk) tangents[first + n - 1] = packUnitVector(safeNormalize(previous - beforePrevious, fallback));
+  if (lastChunk) tangents[first + n - 1] = packUnitVector(strandTangent(beforePrevious, previous, previous, fallback));
 
   // The first stage whose substep needed a reset. A stage after it worked from a substep that
   // is discarded, so only the first counts.

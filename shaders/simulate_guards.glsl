@@ -14,7 +14,7 @@ void writeTangents(uint first, uint count, vec3 fallback) {
   vec3 current = previousPosition;
   for (uint i = 0; i < count; ++i) {
     vec3 next = x[min(i + 1, count - 1)].xyz;
-    vec3 tangent = safeNormalize(next - previousPosition, fallback);
+    vec3 tangent = strandTangent(previousPosition, current, next, fallback);
     tangents[first + i] = packUnitVector(tangent);
     fallback = tangent;
     previousPosition = current;

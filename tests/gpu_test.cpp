@@ -16,8 +16,9 @@ using namespace test;
 // Frame by frame, in the default scene (swinging head, collisions, 4 substeps), for every solver:
 // the CPU reference starts each frame from the GPU's state and steps it in double; the GPU's float
 // result agrees to 1e-5 of the strand length (2.4 micrometres) at every particle (measured on
-// lavapipe: 2.4e-7 m for DFTL), tangents to 5e-3 (a strand folded on itself makes the central
-// difference short and its direction ill-conditioned; measured 1.3e-3). DFTL also runs with
+// lavapipe: 2.4e-7 m for DFTL), tangents to 5e-3 (measured 7.1e-5; where a strand folds back on
+// itself the tangent is the one before it, as the direction between the fold's two neighbours would
+// be rounding). DFTL also runs with
 // three more spheres under the head (addShoulders), as DFTL's collision skips the spheres a
 // particle does not touch and must still resolve the others in order, and the creases where the
 // neck and shoulder spheres overlap (the GPU without them is 30 mm off); and with 29 more far away

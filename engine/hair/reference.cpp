@@ -272,12 +272,19 @@ template <typename Real> struct CpuSolver {
     return true;
   }
 
+  // simulate.comp.glsl's strandTangent.
+  static vec3 strandTangent(vec3 previous, vec3 current, vec3 next, vec3 fallback) {
+    vec3 across = next - previous, after = next - current, before = current - previous;
+    bool folded = !(glm::dot(across, across) > Real(1e-4) * (glm::dot(after, after) + glm::dot(before, before)));
+    return folded ? fallback : safeNormalize(across, fallback);
+  }
+
   static void writeTangents(State& state, uint32_t first, uint32_t count, vec3 fallback) {
     vec3 previous = state.positions[first];
     vec3 current = previous;
     for (uint32_t i = 0; i < count; ++i) {
       vec3 next = state.positions[first + std::min(i + 1, count - 1)];
-      vec3 tangent = safeNormalize(next - previous, fallback);
+      vec3 tangent = strandTangent(previous, current, next, fallback);
       state.tangents[first + i] = tangent;
       fallback = tangent;
       previous = current;
