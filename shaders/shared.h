@@ -115,7 +115,7 @@ SHARED_CONST kSpecSamples = 8;         // strands_raster.comp, strands_resolve.c
 SHARED_CONST kSpecStages = 9;          // simulate.comp, DFTL: substeps pipelined through one sweep (1 to kMaxStages)
 SHARED_CONST kSpecChunked = 10;        // simulate.comp, DFTL: 1 = a frame has more substeps than stages
 SHARED_CONST kSpecLoopProbe = 11;      // simulate.comp and the compute rasterizer: 1 = run the loop probe
-SHARED_CONST kSpecCreases = 12;        // simulate_colliders.comp, DFTL: 1 = two spheres overlap (leaveCrease)
+SHARED_CONST kSpecCreases = 12; // simulate_colliders.comp, DFTL: 1 = two spheres overlap, 2 = three (leaveCrease)
 SHARED_CONST kMaxStages = 4;           // more stages would cost lavapipe compile time for little gain
 SHARED_CONST kMaxColliders = 64;       // a scene lists at most this many spheres
 SHARED_CONST kFoundSpheresMax = 16;    // DFTL finds the spheres a particle touches up to this many (simulate_dftl.glsl)

@@ -49,7 +49,7 @@ layout(binding = kBindingVelocitiesIn) uniform samplerBuffer velocitiesIn; // th
 layout(binding = kBindingRestLengths) uniform samplerBuffer restLengths;
 #ifdef COLLIDERS // the simulate_colliders.comp variant; without it there is no collision code or buffer
 layout(constant_id = 1) const uint kColliderCount = 1; // kSpecColliderCount
-layout(constant_id = 12) const bool kCreases = false;  // kSpecCreases: two spheres overlap (dftlResolvesCreases)
+layout(constant_id = 12) const uint kCreases = 0u;     // kSpecCreases: 1 two spheres overlap, 2 three (dftlCreases)
 layout(std430, binding = kBindingColliders) readonly buffer Colliders { vec4 colliders[]; };
 // The spheres in simulation space (xyz centre, w radius) at each pipelined DFTL stage's substep;
 // the substeps run one at a time, and the diagnostics, use row 0.
@@ -106,7 +106,8 @@ vec3 collideSphere(vec3 a, vec3 q, float len, vec3 centre, float radius) {
 
 // The tangent at `current`: the direction from its neighbour before to its neighbour after, or
 // `fallback` (the tangent before it) where the strand folds back on itself there, so that the two
-// neighbours nearly meet and the direction between them would be rounding.
+// neighbours nearly meet and the direction between them would be rounding (a strand tip in the pit
+// between three spheres settles on the particle two before it).
 vec3 strandTangent(vec3 previous, vec3 current, vec3 next, vec3 fallback) {
   vec3 across = next - previous, after = next - current, before = current - previous;
   return dot(across, across) > 1e-4 * (dot(after, after) + dot(before, before)) ? safeNormalize(across, fallback)

@@ -25,9 +25,13 @@ uint nextCollider(uint row, vec3 old, vec3 q, uint from) {
   return next;
 }
 
-// The nearer to q of the two points where the leader's sphere of radius `len` meets the surfaces
-// of spheres s and t; q itself where the three do not meet.
-vec3 creasePoint(vec3 leader, float len, vec4 s, vec4 t, vec3 q) {
+// The two points where the leader's sphere of radius `len` meets the surfaces of spheres s and t,
+// the nearer to q first; q for both where the three do not meet.
+struct Crease {
+  vec3 nearer, farther;
+};
+
+Crease creasePoints(vec3 leader, float len, vec4 s, vec4 t, vec3 q) {
   vec3 toS = s.xyz - leader, toT = t.xyz - leader;
   float d = length(toS);
   vec3 ex = toS / d;
@@ -39,33 +43,69 @@ vec3 creasePoint(vec3 leader, float len, vec4 s, vec4 t, vec3 q) {
   float y = (len * len - t.w * t.w + i * i + j * j) / (2.0 * j) - i * x / j;
   float z2 = len * len - x * x - y * y;
   vec3 base = leader + x * ex + y * ey, side = sqrt(max(z2, 0.0)) * ez;
-  vec3 nearer = dot(q - base, ez) >= 0.0 ? base + side : base - side;
-  bool meets = d > 1e-6 * s.w && j > 1e-6 * t.w && z2 >= 0.0 && isFinite(nearer);
-  return meets ? nearer : q;
+  bool above = dot(q - base, ez) >= 0.0;
+  Crease crease = Crease(above ? base + side : base - side, above ? base - side : base + side);
+  bool meets = d > 1e-6 * s.w && j > 1e-6 * t.w && z2 >= 0.0 && isFinite(crease.nearer);
+  return meets ? crease : Crease(q, q);
 }
 
-// Where two spheres overlap, the push out of the later one (`mover`, the last that moved q) can
-// leave q inside an earlier one: q then goes to where both surfaces meet at its segment's length
-// (creasePoint). The margin keeps a q that lies on a surface, to rounding, where it is.
-vec3 leaveCrease(vec3 leader, float len, vec3 q, uint row, uint mover) {
-  vec4 inside = spheres[row][0], pusher = spheres[row][0];
-  bool found = false;
+// The first sphere of row `row` but a and b that q lies inside, and its index (kColliderCount and
+// sphere 0 where none does). The margin keeps a q that lies on a surface, to rounding, outside.
+uint sphereHolding(vec3 q, uint row, uint a, uint b, out vec4 holder) {
+  uint found = kColliderCount;
+  holder = spheres[row][0];
   for (uint c = 0u; c < kColliderCount; ++c) {
     vec4 sphere = spheres[row][c];
     vec3 fromCentre = q - sphere.xyz;
-    bool within = c != mover && dot(fromCentre, fromCentre) < (1.0 - 1e-5) * sphere.w * sphere.w;
-    inside = within && !found ? sphere : inside;
-    found = found || within;
-    pusher = c == mover ? sphere : pusher;
+    bool within = c != a && c != b && dot(fromCentre, fromCentre) < (1.0 - 1e-5) * sphere.w * sphere.w;
+    holder = within && found == kColliderCount ? sphere : holder;
+    found = within && found == kColliderCount ? c : found;
   }
-  return found && mover < kColliderCount ? creasePoint(leader, len, inside, pusher, q) : q;
+  return found;
+}
+
+// Where two spheres overlap, the push out of the later one (`mover`, the last that moved q, and
+// `pusher`, that sphere) can leave q inside an earlier one: q then goes to where both surfaces meet
+// at its segment's length (the nearer of creasePoints). Where three overlap each other (kCreases
+// 2), that point can lie inside the third, as in the pit between three spheres: q then goes to the
+// nearest of the other points where two of the three meet at that length that lies inside no
+// sphere (the first point where none does), all five tested in one scan of the spheres.
+vec3 leaveCrease(vec3 leader, float len, vec3 q, uint row, uint mover, vec4 pusher) {
+  vec4 inside;
+  uint held = sphereHolding(q, row, mover, mover, inside);
+  Crease crease = creasePoints(leader, len, inside, pusher, q);
+  vec3 settled = crease.nearer;
+  if (kCreases >= 2u) {
+    vec4 third;
+    bool trapped = sphereHolding(crease.nearer, row, held, mover, third) < kColliderCount;
+    Crease withInside = creasePoints(leader, len, third, inside, q);
+    Crease withPusher = creasePoints(leader, len, third, pusher, q);
+    vec3 candidate[5] = vec3[5](crease.farther, withInside.nearer, withInside.farther, withPusher.nearer,
+                                withPusher.farther);
+    bool free[5] = bool[5](trapped, trapped, trapped, trapped, trapped);
+    for (uint c = 0u; c < kColliderCount; ++c) {
+      vec4 sphere = spheres[row][c];
+      for (int n = 0; n < 5; ++n) { // constant indices once unrolled
+        vec3 fromCentre = candidate[n] - sphere.xyz;
+        free[n] = free[n] && !(dot(fromCentre, fromCentre) < (1.0 - 1e-5) * sphere.w * sphere.w);
+      }
+    }
+    float nearest = 3.0e38;
+    for (int n = 0; n < 5; ++n) {
+      float distance = dot(candidate[n] - q, candidate[n] - q);
+      bool better = free[n] && distance < nearest;
+      settled = better ? candidate[n] : settled;
+      nearest = better ? distance : nearest;
+    }
+  }
+  return held < kColliderCount && mover < kColliderCount ? settled : q;
 }
 #endif
 
 // Where a particle settles: predicted under gravity from its position `old` and velocity `v`, put
 // `len` from the settled `leader` (along `direction` when that is degenerate), then, with
 // colliders, held by the swept guard and moved out of the spheres of row `row` in turn, its length
-// kept; where two spheres overlap (kCreases), also taken out of the one a later push left it in
+// kept; where spheres overlap (kCreases), also taken out of the one a later push left it in
 // (leaveCrease). `correction` is DFTL's d_i, the follow-the-leader move alone (docs/NUMERICS.md):
 // it stands for the pull the leader would have felt, so the leader's velocity takes -s d_i / dt.
 // A sphere's push is the sphere's, not the leader's; counted in d_i it had sent the leader into
@@ -87,11 +127,13 @@ vec3 settleParticle(vec3 leader, vec3 old, vec3 v, float len, vec3 direction, ui
   correction = q - predicted;
 #ifdef COLLIDERS
   uint mover = kColliderCount; // the last sphere that moved q
+  vec4 pusher = spheres[row][0]; // and that sphere
   if (kColliderCount == 1u || kColliderCount > kFoundSpheresMax) {
     for (uint c = 0u; c < kColliderCount; ++c) {
       vec3 before = q;
       q = collideParticle(leader, old, q, len, direction, spheres[row][c]);
       mover = q != before ? c : mover;
+      pusher = q != before ? spheres[row][c] : pusher;
     }
   } else {
     for (uint c = nextCollider(row, old, q, 0u); c < kColliderCount;) {
@@ -100,11 +142,12 @@ vec3 settleParticle(vec3 leader, vec3 old, vec3 v, float len, vec3 direction, ui
       vec3 before = q;
       q = collideParticle(leader, old, q, len, direction, sphere);
       mover = q != before ? c : mover;
+      pusher = q != before ? sphere : pusher;
       c = nextCollider(row, old, q, c + 1u);
       if (c >= kColliderCount) break; // the end tested at the bottom too (strands_raster.comp.glsl)
     }
   }
-  if (kCreases) q = leaveCrease(leader, len, q, row, mover);
+  if (kCreases != 0u) q = leaveCrease(leader, len, q, row, mover, pusher);
 #endif
   return q;
 }

@@ -18,13 +18,15 @@ using namespace test;
 // result agrees to 1e-5 of the strand length (2.4 micrometres) at every particle (measured on
 // lavapipe: 2.4e-7 m for DFTL), tangents to 5e-3 (measured 7.1e-5; where a strand folds back on
 // itself the tangent is the one before it, as the direction between the fold's two neighbours would
-// be rounding). DFTL also runs with
+// be rounding: 1.98 apart in the sphere pit's case without that). DFTL also runs with
 // three more spheres under the head (addShoulders), as DFTL's collision skips the spheres a
 // particle does not touch and must still resolve the others in order, and the creases where the
 // neck and shoulder spheres overlap (the GPU without them is 30 mm off); and with 29 more far away
 // (33 in all), past the 32 up to which Mesa unrolls the loops over spheres, where lavapipe ran the
 // skipping wrong (12 mm off in frame 3) and every sphere is now taken in turn, the creases still
-// resolved (without them there too: 29.5 mm off).
+// resolved (without them there too: 29.5 mm off); and with three spheres that overlap each other
+// (addSpherePit), where a crease can lie inside the third sphere (4.1 cm off without looking
+// past it, 1000 strands).
 struct SolverCase {
   const char* name;
   hair::SolverMethod method;
@@ -32,11 +34,14 @@ struct SolverCase {
   bool bending;
   bool shoulders = false;
   uint32_t farSpheres = 0; // spheres that no strand reaches
+  bool pit = false;        // addSpherePit: three spheres overlapping each other
+  uint32_t strands = 128;  // the pit's case needs more for tips to fall into it within the 40 frames
 };
 
 const SolverCase kSolverCases[] = {{"dftl", hair::SolverMethod::Dftl, 1, false},
                                    {"dftl_four_colliders", hair::SolverMethod::Dftl, 1, false, true},
                                    {"dftl_33_colliders", hair::SolverMethod::Dftl, 1, false, true, 29},
+                                   {"dftl_sphere_pit", hair::SolverMethod::Dftl, 1, false, false, 0, true, 1000},
                                    {"ftl", hair::SolverMethod::Ftl, 1, false},
                                    {"pbd_gauss_seidel", hair::SolverMethod::PbdGaussSeidel, 2, true},
                                    {"pbd_jacobi", hair::SolverMethod::PbdJacobi, 4, false},
@@ -52,8 +57,9 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
     scene.solver.relaxation = solver.method == hair::SolverMethod::PbdJacobi ? 1.5 : 1.0;
     scene.solver.dampingPerSecond = 1.5; // the explicit damping is mirrored too
     if (solver.shoulders) addShoulders(scene);
+    if (solver.pit) addSpherePit(scene);
     for (uint32_t i = 0; i < solver.farSpheres; ++i) scene.colliders.push_back({{10.0 + i, 10.0, 10.0}, 0.01});
-    hair::StrandSet set = capSet(scene, 128);
+    hair::StrandSet set = capSet(scene, solver.strands);
     hair::Simulation simulation = simulationFor(context, scene, set);
     double worstPosition = 0.0, worstTangent = 0.0;
     for (uint64_t frame = 0; frame < 40; ++frame) {

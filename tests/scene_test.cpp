@@ -207,7 +207,8 @@ TEST(FramePlan, VertexExpansionHasNoGeometryShader) {
 
 // DFTL resolves the creases of overlapping spheres only where two overlap (the neck and shoulder
 // spheres do; the head alone, or two spheres apart, compile the crease code out), past 16 spheres
-// too, where each is taken in turn.
+// too, where each is taken in turn; and looks past a crease that lies inside a third sphere only
+// where three overlap each other.
 TEST(FramePlan, CreasesArePlannedOnlyWhereSpheresOverlap) {
   auto creases = [](const hair::Scene& scene) {
     hair::SceneAssets assets;
@@ -231,6 +232,14 @@ TEST(FramePlan, CreasesArePlannedOnlyWhereSpheresOverlap) {
   EXPECT_EQ(creases(scene), 1u);                          // past 16 spheres, taken in turn
   scene.colliders[1].centre = glm::dvec3(0.0, -0.3, 0.0); // 17 spheres, none overlapping
   EXPECT_EQ(creases(scene), 0u);
+  scene = hair::defaultScene();
+  addShoulders(scene); // the neck overlaps both shoulders, which do not overlap each other
+  EXPECT_EQ(creases(scene), 1u);
+  scene = hair::defaultScene();
+  addSpherePit(scene); // three spheres, each overlapping the other two
+  EXPECT_EQ(creases(scene), 2u);
+  scene.colliders.back().centre.x = 0.2; // the third now overlaps neither of the others
+  EXPECT_EQ(creases(scene), 1u);
 }
 
 // The compute rasterizer: three dispatches instead of the strand draw, a visibility buffer of one

@@ -240,6 +240,27 @@ TEST_F(Stability, DftlFoldsNoStrandOnTheHeadAndShouldersAndLeavesNoneInside) {
   EXPECT_LT(deepest, 1e-6);
 }
 
+// Where three spheres overlap each other, the point where two of them meet at a segment's length
+// can lie inside the third: strand tips that fell into the pit between them stayed up to 7.4 mm
+// inside it (2000 strands, 60 frames), before DFTL looked for the nearest such point inside no
+// sphere (leaveCrease in simulate_dftl.glsl).
+TEST_F(Stability, DftlLeavesNoParticleInThePitBetweenThreeSpheres) {
+  hair::Scene scene = hair::defaultScene();
+  addSpherePit(scene);
+  hair::StrandSet set = capSet(scene, 2000);
+  hair::Simulation simulation = simulationFor(context, scene, set);
+  double deepest = 0.0;
+  for (uint64_t frame = 0; frame < 60; ++frame) {
+    std::vector<hair::StepInput> steps = hair::frameSteps(scene, frame);
+    stepOnGpu(context, simulation, steps);
+    glm::dmat4 head = glm::dmat4(steps.back().headTransform);
+    deepest = std::max(deepest, deepestPenetration(downloadVec4(context, simulation.positions), scene.colliders, head));
+  }
+  hair::destroySimulation(context, simulation);
+  std::printf("three overlapping spheres, 60 frames: deepest in a sphere %.3g m\n", deepest);
+  EXPECT_LT(deepest, 1e-6);
+}
+
 // ---------------------------------------------------------------------------------------------
 // 3. 10 g: the substeps scale with sqrt(g), 7 instead of 4 at a 60 Hz frame. DFTL exact; PBD and
 // XPBD stretch bounded and below the unguarded run with 4 substeps. One second, 32 strands.

@@ -115,6 +115,12 @@ void addShoulders(hair::Scene& scene) {
     scene.colliders.push_back({centre, centre.x == 0.0 ? 0.06 : 0.05});
 }
 
+void addSpherePit(hair::Scene& scene) {
+  for (glm::dvec3 centre :
+       {glm::dvec3(0.06, -0.15, -0.03), glm::dvec3(0.03, -0.15, -0.09), glm::dvec3(0.09, -0.15, -0.09)})
+    scene.colliders.push_back({centre, 0.04});
+}
+
 static CommandResult run(const std::string& command) {
   CommandResult result;
   std::FILE* pipe = popen((command + " 2>&1").c_str(), "r");

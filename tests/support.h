@@ -44,6 +44,9 @@ uint32_t strandsBentOver(const std::vector<glm::dvec3>& positions, const hair::S
 
 // Three spheres under the head's (neck and shoulders), where the hanging strands rest.
 void addShoulders(hair::Scene& scene);
+// Three spheres of 4 cm under the side of the head, each overlapping the other two, with a pit
+// between them that strand tips fall into: where two of them meet there can lie inside the third.
+void addSpherePit(hair::Scene& scene);
 
 struct CommandResult {
   int status = -1;

@@ -31,7 +31,7 @@ bool sceneMoves(const Scene& scene, const StrandSet& strands) {
   return scene.solver.simulate && anyFree && forced;
 }
 
-void planSimulation(FramePlan& plan, bool creases) {
+void planSimulation(FramePlan& plan, uint32_t creases) {
   uint64_t particles = plan.particleCount;
   plan.buffers.push_back({"velocities", particles * sizeof(glm::vec4), true});
   plan.buffers.push_back({"strands", uint64_t(plan.strandCount) * sizeof(gpu::Strand)});
@@ -56,7 +56,7 @@ void planSimulation(FramePlan& plan, bool creases) {
   }
   constants.push_back({"stats", plan.diagnostics ? 1u : 0u});
   if (plan.colliderCount > 0) constants.push_back({"collider_count", plan.colliderCount});
-  if (!pbd && creases) constants.push_back({"creases", 1u});
+  if (!pbd && creases) constants.push_back({"creases", creases});
   constants.push_back({"max_particles", plan.maxParticlesPerStrand});
   plan.pipelines.push_back({"simulate", {plan.colliderCount > 0 ? "simulate_colliders.comp" : "simulate.comp"}, constants});
   plan.passes.push_back({"simulation", {"simulate"}, 1, 0}); // every substep in one dispatch
@@ -209,7 +209,7 @@ FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& hea
   uint64_t particles = plan.particleCount;
   plan.buffers.push_back({"positions", particles * sizeof(glm::vec4), true});
   plan.buffers.push_back({"tangents", particles * sizeof(uint32_t), true}); // packed unit vectors
-  if (plan.simulate) planSimulation(plan, dftlResolvesCreases(scene.colliders));
+  if (plan.simulate) planSimulation(plan, dftlCreases(scene.colliders));
   planRendering(scene, plan, samples);
   for (BufferPlan& buffer : plan.buffers)
     if (buffer.name == "mesh_positions" || buffer.name == "mesh_normals")

@@ -28,7 +28,7 @@ template <typename Real> struct CpuSolver {
   struct Step {
     const StepInput& input;
     std::vector<Sphere> spheres; // in simulation space at the end of the step
-    bool creases = false;        // dftlResolvesCreases
+    uint32_t creases = 0;        // dftlCreases
   };
 
   static vec3 safeNormalize(vec3 v, vec3 fallback) {
@@ -58,8 +58,12 @@ template <typename Real> struct CpuSolver {
     return centre + safeNormalize(fromCentre, vec3(0, 1, 0)) * radius;
   }
 
-  // simulate_dftl.glsl's creasePoint and leaveCrease.
-  static vec3 creasePoint(vec3 leader, Real len, const Sphere& s, const Sphere& t, vec3 q) {
+  // simulate_dftl.glsl's creasePoints, sphereHolding and leaveCrease.
+  struct Crease {
+    vec3 nearer, farther;
+  };
+
+  static Crease creasePoints(vec3 leader, Real len, const Sphere& s, const Sphere& t, vec3 q) {
     vec3 toS = s.centre - leader, toT = t.centre - leader;
     Real d = glm::length(toS);
     vec3 ex = toS / d;
@@ -71,21 +75,47 @@ template <typename Real> struct CpuSolver {
     Real y = (len * len - t.radius * t.radius + i * i + j * j) / (Real(2) * j) - i * x / j;
     Real z2 = len * len - x * x - y * y;
     vec3 base = leader + x * ex + y * ey, side = std::sqrt(std::max(z2, Real(0))) * ez;
-    vec3 nearer = glm::dot(q - base, ez) >= 0 ? base + side : base - side;
+    bool above = glm::dot(q - base, ez) >= 0;
+    vec3 nearer = above ? base + side : base - side, farther = above ? base - side : base + side;
     bool finite = std::isfinite(nearer.x) && std::isfinite(nearer.y) && std::isfinite(nearer.z);
     bool meets = d > Real(1e-6) * s.radius && j > Real(1e-6) * t.radius && z2 >= 0 && finite;
-    return meets ? nearer : q;
+    return meets ? Crease{nearer, farther} : Crease{q, q};
   }
 
-  static vec3 leaveCrease(vec3 leader, Real len, vec3 q, const std::vector<Sphere>& spheres, size_t mover) {
-    if (mover >= spheres.size()) return q;
+  // The first sphere but a and b that q lies inside (spheres.size() where none does).
+  static size_t sphereHolding(vec3 q, const std::vector<Sphere>& spheres, size_t a, size_t b) {
     for (size_t c = 0; c < spheres.size(); ++c) {
       vec3 fromCentre = q - spheres[c].centre;
       Real r2 = spheres[c].radius * spheres[c].radius;
-      if (c != mover && glm::dot(fromCentre, fromCentre) < (Real(1) - Real(1e-5)) * r2)
-        return creasePoint(leader, len, spheres[c], spheres[mover], q);
+      if (c != a && c != b && glm::dot(fromCentre, fromCentre) < (Real(1) - Real(1e-5)) * r2) return c;
     }
-    return q;
+    return spheres.size();
+  }
+
+  static vec3 leaveCrease(vec3 leader, Real len, vec3 q, const std::vector<Sphere>& spheres, size_t mover,
+                          uint32_t creases) {
+    size_t n = spheres.size();
+    if (mover >= n) return q;
+    size_t inside = sphereHolding(q, spheres, mover, mover);
+    if (inside == n) return q;
+    Crease crease = creasePoints(leader, len, spheres[inside], spheres[mover], q);
+    size_t third = creases >= 2 ? sphereHolding(crease.nearer, spheres, inside, mover) : n;
+    if (third == n) return crease.nearer;
+    // That point lies inside a third sphere: the nearest to q of the other points where two of the
+    // three meet at the segment's length that lies inside no sphere.
+    Crease withInside = creasePoints(leader, len, spheres[third], spheres[inside], q);
+    Crease withMover = creasePoints(leader, len, spheres[third], spheres[mover], q);
+    vec3 best = crease.nearer;
+    Real nearest = Real(3.0e38);
+    for (vec3 candidate :
+         {crease.farther, withInside.nearer, withInside.farther, withMover.nearer, withMover.farther}) {
+      Real distance = glm::dot(candidate - q, candidate - q);
+      if (sphereHolding(candidate, spheres, n, n) == n && distance < nearest) {
+        best = candidate;
+        nearest = distance;
+      }
+    }
+    return best;
   }
 
   static vec3 sweptSphere(vec3 from, vec3 to, vec3 centre, Real radius, bool enabled) {
@@ -137,7 +167,7 @@ template <typename Real> struct CpuSolver {
         q = collideSphere(leader, q, len, sphere.centre, sphere.radius);
         if (q != before) mover = c;
       }
-      if (step.creases) q = leaveCrease(leader, len, q, step.spheres, mover);
+      if (step.creases) q = leaveCrease(leader, len, q, step.spheres, mover, step.creases);
       if (i >= 2)
         state.velocities[k - 1] =
             Real(in.velocityDecay) * (leader - leaderOld) / dt - Real(in.damping) * correction / dt;
@@ -335,7 +365,7 @@ void referenceStep(BasicReferenceState<Real>& state, const StrandSet& set, const
   using S = CpuSolver<Real>;
   using vec3 = typename S::vec3;
   if (!(in.dtSeconds > 0.0)) return;
-  typename S::Step step{in, {}, dftlResolvesCreases(colliders)};
+  typename S::Step step{in, {}, dftlCreases(colliders)};
   for (const SphereCollider& collider : colliders) // the same inputs the GPU gets (float)
     step.spheres.push_back(
         {vec3(typename S::mat4(in.headTransform) * typename S::vec4(vec3(glm::vec3(collider.centre)), 1)),

@@ -96,13 +96,20 @@ std::string substepGuardError(const Solver& solver) {
   return text.str();
 }
 
-bool dftlResolvesCreases(const std::vector<SphereCollider>& colliders) {
+uint32_t dftlCreases(const std::vector<SphereCollider>& colliders) {
+  auto overlap = [&](size_t a, size_t b) {
+    return glm::length(colliders[a].centre - colliders[b].centre) <
+           colliders[a].radiusMeters + colliders[b].radiusMeters;
+  };
+  uint32_t creases = 0;
   for (size_t a = 0; a < colliders.size(); ++a)
-    for (size_t b = a + 1; b < colliders.size(); ++b)
-      if (glm::length(colliders[a].centre - colliders[b].centre) <
-          colliders[a].radiusMeters + colliders[b].radiusMeters)
-        return true;
-  return false;
+    for (size_t b = a + 1; b < colliders.size(); ++b) {
+      if (!overlap(a, b)) continue;
+      creases = 1;
+      for (size_t c = b + 1; c < colliders.size(); ++c)
+        if (overlap(a, c) && overlap(b, c)) return 2;
+    }
+  return creases;
 }
 
 std::vector<StepInput> frameSteps(const Scene& scene, uint64_t frameIndex, bool moveHead) {

@@ -52,9 +52,10 @@ struct SphereCollider {
   double radiusMeters = 0.102;
 };
 
-// Whether DFTL's sweep resolves the creases of overlapping spheres (shaders/simulate_dftl.glsl,
-// leaveCrease): two of the colliders overlap. The plan and the CPU reference both ask this.
-bool dftlResolvesCreases(const std::vector<SphereCollider>& colliders);
+// How DFTL's sweep leaves the creases of overlapping spheres (shaders/simulate_dftl.glsl,
+// leaveCrease): 0 where no two colliders overlap; 1 where two do; 2 where three overlap each other,
+// so that where two of them meet may lie inside the third. The plan and the CPU reference both ask.
+uint32_t dftlCreases(const std::vector<SphereCollider>& colliders);
 
 enum class SolverMethod { Dftl, Ftl, PbdGaussSeidel, PbdJacobi, Xpbd };
 

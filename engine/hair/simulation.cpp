@@ -70,8 +70,9 @@ uint32_t simulateConstant(const FramePlan& plan, const std::string& name) {
 // loop over the colliders with a constant trip count is unrolled, and so costs no pass, up to 32
 // colliders, and not at 33; DFTL's loop over the spheres a particle touches (2 to 16 spheres:
 // simulate_dftl.glsl) runs at least once, and is counted as four passes (a particle inside four
-// spheres at once) or one per sphere if fewer. Past 32 spheres, the crease's loop over them
-// (leaveCrease) counts as much as the collisions' (uncounted, it cut the frames with a root jump:
+// spheres at once) or one per sphere if fewer. Past 32 spheres, each of the crease's scans of them
+// (leaveCrease: one, or three where three spheres overlap) counts as much as the collisions'
+// (uncounted, the one scan cut the frames with a root jump:
 // GpuTest.AFrameBeyondTheDevicesLoopLimitIsStillWhole).
 uint64_t colliderLoopPasses(uint64_t colliders) { return colliders > 32 ? colliders : 0; }
 
@@ -83,7 +84,8 @@ uint64_t loopPassesPerSubstep(const FramePlan& plan) {
     // The sweep (counted whole, as if each substep had its own), and per particle the loop over
     // the spheres it touches (its scans and picks unrolled), or over every sphere past 16, and
     // then over every sphere for a crease.
-    uint64_t creases = simulateConstant(plan, "creases") ? scan : 0;
+    uint32_t creaseLevel = simulateConstant(plan, "creases"); // 0, 1 or 2: no scan, one or three
+    uint64_t creases = scan * (creaseLevel == 2 ? 3 : creaseLevel);
     uint64_t perParticle = colliders > gpu::kFoundSpheresMax ? scan + creases
                            : colliders > 1                   ? std::min<uint64_t>(colliders, 4)
                                                              : 0;
