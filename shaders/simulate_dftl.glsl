@@ -49,15 +49,21 @@ Crease creasePoints(vec3 leader, float len, vec4 s, vec4 t, vec3 q) {
   return meets ? crease : Crease(q, q);
 }
 
+// Whether q lies inside the sphere. The margin keeps a q that lies on its surface, to rounding,
+// outside.
+bool sphereHolds(vec4 sphere, vec3 q) {
+  vec3 fromCentre = q - sphere.xyz;
+  return dot(fromCentre, fromCentre) < (1.0 - 1e-5) * sphere.w * sphere.w;
+}
+
 // The first sphere of row `row` but a and b that q lies inside, and its index (kColliderCount and
-// sphere 0 where none does). The margin keeps a q that lies on a surface, to rounding, outside.
+// sphere 0 where none does).
 uint sphereHolding(vec3 q, uint row, uint a, uint b, out vec4 holder) {
   uint found = kColliderCount;
   holder = spheres[row][0];
   for (uint c = 0u; c < kColliderCount; ++c) {
     vec4 sphere = spheres[row][c];
-    vec3 fromCentre = q - sphere.xyz;
-    bool within = c != a && c != b && dot(fromCentre, fromCentre) < (1.0 - 1e-5) * sphere.w * sphere.w;
+    bool within = c != a && c != b && sphereHolds(sphere, q);
     holder = within && found == kColliderCount ? sphere : holder;
     found = within && found == kColliderCount ? c : found;
   }
@@ -83,13 +89,8 @@ vec3 leaveCrease(vec3 leader, float len, vec3 q, uint row, uint mover, vec4 push
     vec3 candidate[5] = vec3[5](crease.farther, withInside.nearer, withInside.farther, withPusher.nearer,
                                 withPusher.farther);
     bool free[5] = bool[5](trapped, trapped, trapped, trapped, trapped);
-    for (uint c = 0u; c < kColliderCount; ++c) {
-      vec4 sphere = spheres[row][c];
-      for (int n = 0; n < 5; ++n) { // constant indices once unrolled
-        vec3 fromCentre = candidate[n] - sphere.xyz;
-        free[n] = free[n] && !(dot(fromCentre, fromCentre) < (1.0 - 1e-5) * sphere.w * sphere.w);
-      }
-    }
+    for (uint c = 0u; c < kColliderCount; ++c)
+      for (int n = 0; n < 5; ++n) free[n] = free[n] && !sphereHolds(spheres[row][c], candidate[n]); // unrolled
     float nearest = 3.0e38;
     for (int n = 0; n < 5; ++n) {
       float distance = dot(candidate[n] - q, candidate[n] - q);
