@@ -95,6 +95,27 @@ TEST(SceneFile, BadScenesGetOneClearError) {
             "scene.json: camera.target: must differ from camera.eye");
 }
 
+// A value nested thousands deep is refused where the parser reaches the level past the limit, and
+// quoting a long value in an error writes out only what the error shows.
+TEST(SceneFile, DeepNestingIsRefusedWhileParsing) {
+  auto nested = [](size_t depth) { return std::string(depth, '[') + std::string(depth, ']'); };
+  EXPECT_EQ(parseError(nested(70000)),
+            "scene.json: arrays and objects nest more than 32 levels deep at line 1, column 33");
+  EXPECT_EQ(parseError("{\"colliders\": " + nested(100000) + "}"),
+            "scene.json: colliders: arrays and objects nest more than 32 levels deep at line 1, column 46");
+  EXPECT_EQ(parseError("{\"animation\": {\"keyframes\": [{\"translate\":\n  " + nested(40) + "}]}}"),
+            "scene.json: animation.keyframes[0].translate: arrays and objects nest more than 32 levels deep at "
+            "line 2, column 31");
+  EXPECT_EQ(parseError(nested(32)), "scene.json: must be a JSON object (got [[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[[]]]]]...)");
+  std::string many = "[1";
+  for (int i = 0; i < 1000000; ++i)
+    many += ",1";
+  EXPECT_EQ(parseError("{\"solver\": {\"gravity\": " + many + "]}}"),
+            "scene.json: solver.gravity: must be an array of 3 numbers (got [1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,1,...)");
+  EXPECT_EQ(parseError("{\"strands\": {\"file\": {\"" + std::string(100000, 'x') + "\": 1}}}"),
+            "scene.json: strands.file: must be a non-empty string (got {\"xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx...)");
+}
+
 TEST(SceneFile, AMissingFileIsAnError) {
   hair::Scene scene;
   std::string error;

@@ -4,8 +4,10 @@
 
 #include "shared.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iterator>
 #include <set>
 #include <sstream>
 
@@ -16,9 +18,45 @@ using nlohmann::json;
 
 constexpr uint64_t kMaxParticles = 1ull << 26;
 
+constexpr size_t kShortText = 40;
+
+// Appends `text` as a JSON string, cut after the quoted length (at a whole UTF-8 character).
+void appendShortString(const std::string& text, std::string& out) {
+  size_t cut = std::min(text.size(), kShortText);
+  while (cut > 0 && cut < text.size() && (uint8_t(text[cut]) & 0xC0) == 0x80)
+    --cut;
+  out += json(text.substr(0, cut)).dump(-1, ' ', false, json::error_handler_t::replace);
+}
+
+// Appends `value` as compact JSON until `out` is longer than an error quotes. A value of a million
+// elements costs no more than a short one, and so does a deep one: each level adds a bracket, so
+// the recursion ends within kShortText levels however deep the value is.
+void appendShort(const json& value, std::string& out) {
+  if (out.size() > kShortText) return;
+  if (value.is_string()) return appendShortString(value.get_ref<const std::string&>(), out);
+  if (!value.is_structured()) {
+    out += value.dump();
+    return;
+  }
+  out += value.is_array() ? '[' : '{';
+  bool first = true;
+  for (auto it = value.begin(); it != value.end() && out.size() <= kShortText; ++it) {
+    if (!first) out += ',';
+    first = false;
+    if (value.is_object()) {
+      appendShortString(it.key(), out);
+      out += ':';
+    }
+    appendShort(it.value(), out);
+  }
+  out += value.is_array() ? ']' : '}';
+}
+
+// `value` as compact JSON, cut to kShortText characters, without ever writing all of it out.
 std::string shortText(const json& value) {
-  std::string text = value.dump();
-  return text.size() > 40 ? text.substr(0, 37) + "..." : text;
+  std::string text;
+  appendShort(value, text);
+  return text.size() > kShortText ? text.substr(0, kShortText - 3) + "..." : text;
 }
 
 class Reader {
@@ -357,6 +395,135 @@ json animationJson(const HeadMotion& a) {
           {"keyframes", keys}};
 }
 
+// No scene field nests deeper than animation.keyframes[i].translate, five arrays and objects from
+// the top; past this a file is refused while it is parsed, so that nothing later (quoting a value in
+// an error, or destroying it) walks a value nested thousands deep.
+constexpr size_t kMaxNesting = 32;
+
+// An array or object the parser is inside, and the element or field of it being read.
+struct OpenValue {
+  bool object = false;
+  std::string key;  // an object's field being read
+  size_t index = 0; // an array's element being read
+};
+
+// What the parse callback follows: how far into the text the parser has read and where in the
+// document it is, so that what it refuses can name a field, a line and a column.
+struct ParseState {
+  const std::string& text;
+  const char* reached; // one past the last character the parser has read
+  std::vector<OpenValue> open;
+};
+
+// An input iterator over the text that records in ParseState::reached how far the parser has
+// read: nlohmann's parse callback is not told where in the text it is.
+struct TrackedChars {
+  using iterator_category = std::input_iterator_tag;
+  using value_type = char;
+  using difference_type = std::ptrdiff_t;
+  using pointer = const char*;
+  using reference = const char&;
+
+  const char* at;
+  const char** reached;
+
+  reference operator*() const { return *at; }
+  TrackedChars& operator++() {
+    *reached = ++at;
+    return *this;
+  }
+  bool operator==(const TrackedChars& other) const { return at == other.at; }
+  bool operator!=(const TrackedChars& other) const { return at != other.at; }
+};
+
+// Thrown from the parse callback to stop parsing; the message does not name the file.
+struct Refused {
+  std::string message;
+};
+
+// "line 3, column 14" for the character at `offset`, counted as nlohmann's own messages count
+// (lines from 1, columns in bytes from 1).
+std::string textPosition(const std::string& text, size_t offset) {
+  size_t line = 1 + size_t(std::count(text.begin(), text.begin() + offset, '\n'));
+  size_t newline = offset == 0 ? std::string::npos : text.rfind('\n', offset - 1);
+  size_t column = offset - (newline == std::string::npos ? 0 : newline + 1) + 1;
+  return "line " + std::to_string(line) + ", column " + std::to_string(column);
+}
+
+// The path of the value being read, as the Reader names fields ("colliders[0].centre[1]"); with
+// `toField`, only as far as its last field name ("colliders[0].centre").
+std::string openPath(const std::vector<OpenValue>& open, bool toField = false) {
+  std::string path;
+  size_t fieldEnd = 0;
+  for (const OpenValue& value : open) {
+    if (value.object) {
+      if (!path.empty()) path += '.';
+      path += value.key;
+      fieldEnd = path.size();
+    } else {
+      path += '[';
+      path += std::to_string(value.index);
+      path += ']';
+    }
+  }
+  return toField ? path.substr(0, fieldEnd) : path;
+}
+
+// A value ended: the array it is in moves on to its next element.
+void nextElement(ParseState& state) {
+  if (!state.open.empty() && !state.open.back().object) ++state.open.back().index;
+}
+
+bool onParseEvent(ParseState& state, json::parse_event_t event, const json& parsed) {
+  size_t reached = size_t(state.reached - state.text.data());
+  switch (event) {
+  case json::parse_event_t::object_start:
+  case json::parse_event_t::array_start:
+    if (state.open.size() >= kMaxNesting) {
+      std::string field = openPath(state.open, true);
+      throw Refused{(field.empty() ? "" : field + ": ") + "arrays and objects nest more than " +
+                    std::to_string(kMaxNesting) + " levels deep at " + textPosition(state.text, reached - 1)};
+    }
+    state.open.push_back({event == json::parse_event_t::object_start});
+    break;
+  case json::parse_event_t::key: state.open.back().key = parsed.get<std::string>(); break;
+  case json::parse_event_t::object_end:
+  case json::parse_event_t::array_end:
+    state.open.pop_back();
+    nextElement(state);
+    break;
+  case json::parse_event_t::value: nextElement(state); break;
+  }
+  return true;
+}
+
+// Parses `text` as JSON, refusing what the scene format cannot mean; the error does not name the file.
+bool parseJson(const std::string& text, json& document, std::string& error) {
+  ParseState state{text, text.data(), {}};
+  TrackedChars begin{text.data(), &state.reached}, end{text.data() + text.size(), &state.reached};
+  try {
+    document = json::parse(begin, end, [&state](int, json::parse_event_t event, json& parsed) {
+      return onParseEvent(state, event, parsed);
+    });
+  } catch (const Refused& refused) {
+    error = refused.message;
+    return false;
+  } catch (const json::parse_error& e) {
+    // nlohmann says "[json.exception.parse_error.101] parse error at line 1, column 25: why".
+    std::string what = e.what();
+    size_t at = what.find("at line ");
+    error = "not valid JSON " +
+            (at == std::string::npos ? "at byte " + std::to_string(e.byte) + ": " + what : what.substr(at));
+    return false;
+  } catch (const json::exception& e) { // e.g. a number too large for a double
+    std::string what = e.what();
+    size_t end = what.find("] ");
+    error = "not valid JSON: " + (end == std::string::npos ? what : what.substr(end + 2));
+    return false;
+  }
+  return true;
+}
+
 } // namespace
 
 json sceneToJson(const Scene& scene) {
@@ -395,19 +562,8 @@ json sceneToJson(const Scene& scene) {
 bool parseScene(const std::string& text, const std::string& name, const std::string& directory, Scene& scene,
                 std::string& error) {
   json document;
-  try {
-    document = json::parse(text);
-  } catch (const json::parse_error& e) {
-    // nlohmann says "[json.exception.parse_error.101] parse error at line 1, column 25: why".
-    std::string what = e.what();
-    size_t at = what.find("at line ");
-    error = name + ": not valid JSON " + (at == std::string::npos ? "at byte " + std::to_string(e.byte) + ": " + what
-                                                                    : what.substr(at));
-    return false;
-  } catch (const json::exception& e) { // e.g. a number too large for a double
-    std::string what = e.what();
-    size_t end = what.find("] ");
-    error = name + ": not valid JSON: " + (end == std::string::npos ? what : what.substr(end + 2));
+  if (!parseJson(text, document, error)) {
+    error = name + ": " + error;
     return false;
   }
   if (!document.is_object()) {
