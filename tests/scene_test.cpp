@@ -116,6 +116,22 @@ TEST(SceneFile, DeepNestingIsRefusedWhileParsing) {
             "scene.json: strands.file: must be a non-empty string (got {\"xxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxxx...)");
 }
 
+// nlohmann keeps the last of two fields of one name; a scene file names each field once.
+TEST(SceneFile, AFieldGivenTwiceIsRefused) {
+  EXPECT_EQ(parseError("{\"strands\": {\"count\": 10}, \"strands\": {\"count\": 20}}"),
+            "scene.json: strands: is given twice, the second time at line 1, column 28");
+  EXPECT_EQ(parseError("{\"strands\": {\"count\": 10, \"count\": 20}}"),
+            "scene.json: strands.count: is given twice, the second time at line 1, column 27");
+  EXPECT_EQ(parseError("{\"colliders\": [{\"radius\": 0.1},\n  {\"radius\": 0.1, \"radius\": 0.2}]}"),
+            "scene.json: colliders[1].radius: is given twice, the second time at line 2, column 19");
+  // Escapes spell the same key more than one way; the second is found where its string starts.
+  EXPECT_EQ(parseError("{\"a\\u005c\\\"\": 1, \"a\\\\\\\"\": 2}"),
+            "scene.json: a\\\": is given twice, the second time at line 1, column 18");
+  // The same name in different objects is no repeat.
+  EXPECT_EQ(parseError("{\"strands\": {\"count\": 10}, \"head\": {\"count\": 10}}"),
+            "scene.json: head.count: unknown field");
+}
+
 TEST(SceneFile, AMissingFileIsAnError) {
   hair::Scene scene;
   std::string error;

@@ -405,6 +405,7 @@ struct OpenValue {
   bool object = false;
   std::string key;  // an object's field being read
   size_t index = 0; // an array's element being read
+  std::set<std::string> keys; // an object's fields so far: nlohmann keeps the last of two, silently
 };
 
 // What the parse callback follows: how far into the text the parser has read and where in the
@@ -450,6 +451,19 @@ std::string textPosition(const std::string& text, size_t offset) {
   return "line " + std::to_string(line) + ", column " + std::to_string(column);
 }
 
+// Where the string that ends at `closingQuote` starts: the last quote before it that no backslash
+// escapes (inside a string, backslashes come in escapes, so an even run of them escapes nothing).
+size_t stringStart(const std::string& text, size_t closingQuote) {
+  for (size_t at = closingQuote; at-- > 0;) {
+    if (text[at] != '"') continue;
+    size_t backslashes = 0;
+    while (backslashes < at && text[at - 1 - backslashes] == '\\')
+      ++backslashes;
+    if (backslashes % 2 == 0) return at;
+  }
+  return 0;
+}
+
 // The path of the value being read, as the Reader names fields ("colliders[0].centre[1]"); with
 // `toField`, only as far as its last field name ("colliders[0].centre").
 std::string openPath(const std::vector<OpenValue>& open, bool toField = false) {
@@ -474,6 +488,8 @@ void nextElement(ParseState& state) {
   if (!state.open.empty() && !state.open.back().object) ++state.open.back().index;
 }
 
+// The parse callback: it follows where in the document the parser is, and stops it (throwing
+// Refused) where the document nests too deep or repeats a field.
 bool onParseEvent(ParseState& state, json::parse_event_t event, const json& parsed) {
   size_t reached = size_t(state.reached - state.text.data());
   switch (event) {
@@ -486,7 +502,15 @@ bool onParseEvent(ParseState& state, json::parse_event_t event, const json& pars
     }
     state.open.push_back({event == json::parse_event_t::object_start});
     break;
-  case json::parse_event_t::key: state.open.back().key = parsed.get<std::string>(); break;
+  case json::parse_event_t::key: {
+    OpenValue& object = state.open.back();
+    object.key = parsed.get<std::string>();
+    // The key's closing quote is the last character read.
+    if (!object.keys.insert(object.key).second)
+      throw Refused{openPath(state.open) + ": is given twice, the second time at " +
+                    textPosition(state.text, stringStart(state.text, reached - 1))};
+    break;
+  }
   case json::parse_event_t::object_end:
   case json::parse_event_t::array_end:
     state.open.pop_back();
