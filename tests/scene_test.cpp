@@ -132,6 +132,27 @@ TEST(SceneFile, AFieldGivenTwiceIsRefused) {
             "scene.json: head.count: unknown field");
 }
 
+// A field that must be positive is read as a 32-bit float on the GPU: a value that rounds to 0 or
+// to a denormal there passes "greater than 0" in double, so it is refused instead.
+TEST(SceneFile, PositiveFieldsMustBeNormalFloats) {
+  EXPECT_EQ(parseError("{\"strands\": {\"length\": 1e-300}}"),
+            "scene.json: strands.length: 1e-300 is too small for the GPU's 32-bit float (smallest normal 1.2e-38)");
+  EXPECT_EQ(parseError("{\"head\": {\"radius\": 1e-300}}"),
+            "scene.json: head.radius: 1e-300 is too small for the GPU's 32-bit float (smallest normal 1.2e-38)");
+  EXPECT_EQ(parseError("{\"colliders\": [{\"centre\": [0, 0, 0], \"radius\": 1e-300}]}"),
+            "scene.json: colliders[0].radius: 1e-300 is too small for the GPU's 32-bit float (smallest normal "
+            "1.2e-38)");
+  EXPECT_EQ(parseError("{\"material\": {\"root_width\": 1e-40}}"), // a denormal float
+            "scene.json: material.root_width: 1e-40 is too small for the GPU's 32-bit float (smallest normal "
+            "1.2e-38)");
+  EXPECT_EQ(parseError("{\"strands\": {\"length\": 1e300}}"),
+            "scene.json: strands.length: must be greater than 0 and at most 100 (got 1e+300)");
+  hair::Scene scene;
+  std::string error;
+  EXPECT_TRUE(hair::parseScene("{\"strands\": {\"length\": 1.2e-38}}", "scene.json", ".", scene, error)) << error;
+  EXPECT_EQ(float(scene.strands.lengthMeters), 1.2e-38f);
+}
+
 TEST(SceneFile, AMissingFileIsAnError) {
   hair::Scene scene;
   std::string error;

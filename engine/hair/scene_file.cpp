@@ -7,7 +7,9 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iomanip>
 #include <iterator>
+#include <limits>
 #include <set>
 #include <sstream>
 
@@ -59,6 +61,22 @@ std::string shortText(const json& value) {
   return text.size() > kShortText ? text.substr(0, kShortText - 3) + "..." : text;
 }
 
+// Why a positive value would not reach the GPU as one, or "": the GPU reads it as a 32-bit float,
+// where a value that passed "greater than 0" here can round to 0, or to a denormal (which GPUs may
+// flush to 0), and one past float's range is infinite.
+std::string positiveFloatError(double number, const std::string& given) {
+  float single = float(number);
+  std::ostringstream message;
+  message << std::setprecision(2);
+  if (std::isinf(single))
+    message << given << " is too large for the GPU's 32-bit float (largest " << std::numeric_limits<float>::max()
+            << ")";
+  else if (!std::isnormal(single))
+    message << given << " is too small for the GPU's 32-bit float (smallest normal "
+            << std::numeric_limits<float>::min() << ")";
+  return message.str();
+}
+
 class Reader {
 public:
   Reader(const json& node, std::string path, std::string& error) : node_(node), path_(std::move(path)), error_(error) {}
@@ -78,6 +96,8 @@ public:
             << shortText(*value) << ")";
       return fail(key, range.str());
     }
+    if (lowOpen && low == 0.0)
+      if (std::string error = positiveFloatError(number, shortText(*value)); !error.empty()) return fail(key, error);
     out = number;
   }
 
