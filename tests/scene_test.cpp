@@ -494,4 +494,35 @@ TEST(SceneAssets, StrandsGrowOverTheHeadMesh) {
   EXPECT_NE(error.find("strands.region: no head-mesh triangle faces within 10"), std::string::npos) << error;
 }
 
+// Errors found while the scene's assets load name the scene file too, and give numbers as a scene
+// spells them.
+TEST(SceneAssets, SceneErrorsNameTheSceneFile) {
+  std::string dir = STRANDS_TEST_OUTPUT_DIR;
+  hair::Mesh point; // every vertex at one point: no triangle has a surface or faces anywhere
+  point.positions.assign(4, glm::vec3(0.1f, 0.2f, 0.3f));
+  point.indices = {0, 1, 2, 0, 2, 3};
+  std::string error;
+  ASSERT_TRUE(hair::writeGltf(dir + "/point.glb", point, true, error)) << error;
+  std::ofstream(dir + "/point.json") << "{\"strands\": {\"source\": \"mesh\", \"count\": 20}, "
+                                        "\"head\": {\"shape\": \"mesh\", \"mesh\": \"point.glb\"}}";
+  std::ofstream(dir + "/no_mesh.json") << "{\"strands\": {\"source\": \"mesh\", \"count\": 20}, "
+                                          "\"head\": {\"shape\": \"sphere\"}}";
+  auto assetError = [](const std::string& path) {
+    hair::Scene scene;
+    hair::SceneAssets assets;
+    std::string error;
+    EXPECT_TRUE(hair::loadScene(path, scene, error)) << error;
+    EXPECT_FALSE(hair::loadSceneAssets(scene, assets, error)) << path;
+    return error;
+  };
+  EXPECT_EQ(assetError(dir + "/point.json"),
+            dir + "/point.json: strands.region: no head-mesh triangle faces within 72 degrees of the region axis");
+  EXPECT_EQ(assetError(dir + "/no_mesh.json"), dir + "/no_mesh.json: strands.source: \"mesh\" grows strands over "
+                                                     "the head mesh, but head.shape is not \"mesh\"");
+  CommandResult result = runStrands("plan --scene '" + dir + "/point.json'");
+  EXPECT_EQ(result.status, 2) << result.output;
+  EXPECT_NE(result.output.find("strands plan: " + dir + "/point.json: strands.region: "), std::string::npos)
+      << result.output;
+}
+
 } // namespace

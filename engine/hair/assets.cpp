@@ -3,8 +3,22 @@
 
 #include "strand_files.h"
 
+#include <charconv>
+
 namespace hair {
 namespace {
+
+// An error in a scene's fields starts with the scene file's name, as the scene reader's do.
+std::string sceneError(const Scene& scene, const std::string& message) {
+  return scene.file.empty() ? message : scene.file + ": " + message;
+}
+
+// A number as a scene file would spell it: the shortest text that reads back as the same double
+// (72, not 72.000000).
+std::string numberText(double value) {
+  char text[32];
+  return std::string(text, std::to_chars(text, text + sizeof text, value).ptr);
+}
 
 void transformMesh(Mesh& mesh, const glm::dmat4& matrix) {
   glm::dmat3 normalMatrix = glm::transpose(glm::inverse(glm::dmat3(matrix)));
@@ -16,16 +30,17 @@ void transformMesh(Mesh& mesh, const glm::dmat4& matrix) {
 
 bool growOverMesh(const Scene& scene, const Mesh& mesh, StrandSet& set, std::string& error) {
   const StrandSettings& settings = scene.strands;
-  if (mesh.indices.empty()) {
-    error = "strands.source: \"mesh\" grows strands over the head mesh, but head.mesh is not set";
+  if (mesh.indices.empty()) { // only a mesh head is loaded, and a glTF with no triangles is refused
+    error = sceneError(scene, "strands.source: \"mesh\" grows strands over the head mesh, but head.shape is not "
+                              "\"mesh\"");
     return false;
   }
   double minCos = std::cos(glm::radians(settings.regionAngleDegrees));
   std::vector<SurfacePoint> roots =
       sampleSurface(mesh, settings.count, settings.seed, glm::normalize(settings.regionAxis), minCos);
   if (roots.empty()) {
-    error = "strands.region: no head-mesh triangle faces within " + std::to_string(settings.regionAngleDegrees) +
-            " degrees of the region axis";
+    error = sceneError(scene, "strands.region: no head-mesh triangle faces within " +
+                                  numberText(settings.regionAngleDegrees) + " degrees of the region axis");
     return false;
   }
   glm::dmat4 head = simulationTransform(scene, 0.0);

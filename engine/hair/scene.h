@@ -165,6 +165,7 @@ struct Scene {
   Expansion expansion = Expansion::Auto;
   uint32_t msaa = 4; // samples asked for; the device's highest count at most this is used
   std::string directory; // where the scene file was; relative asset paths start here
+  std::string file;      // the scene file's name, which its errors start with ("" for a scene made in code)
 };
 
 Scene defaultScene();

@@ -616,6 +616,7 @@ bool parseScene(const std::string& text, const std::string& name, const std::str
   }
   Scene result = defaultScene();
   result.directory = directory;
+  result.file = name;
   std::string fieldError;
   Reader reader(document, "", fieldError);
   readScene(reader, result);
