@@ -69,8 +69,9 @@ TEST(SceneFile, BadScenesGetOneClearError) {
   EXPECT_EQ(parseError("{\"solver\": {\"max_substep\": 1e-5}}"),
             "scene.json: solver.max_substep: a frame of 0.0166667 s in substeps of at most 1e-05 s needs 1667 "
             "substeps, more than the limit of 1000");
-  EXPECT_EQ(parseError("{\"solver\": {\"damping\": 1e999}}"),
-            "scene.json: not valid JSON: number overflow parsing '1e999'");
+  EXPECT_EQ(
+      parseError("{\"solver\": {\"damping\": 1e999}}"),
+      "scene.json: solver.damping: 1e999 at line 1, column 24 is too large for a 64-bit float (largest 1.8e+308)");
   EXPECT_EQ(parseError("{\"solver\": {\"gravity\": [0, -9.81]}}"),
             "scene.json: solver.gravity: must be an array of 3 numbers (got [0,-9.81])");
   EXPECT_EQ(parseError("{\"head\": {\"shape\": \"cube\"}}"),
@@ -151,6 +152,21 @@ TEST(SceneFile, PositiveFieldsMustBeNormalFloats) {
   std::string error;
   EXPECT_TRUE(hair::parseScene("{\"strands\": {\"length\": 1.2e-38}}", "scene.json", ".", scene, error)) << error;
   EXPECT_EQ(float(scene.strands.lengthMeters), 1.2e-38f);
+}
+
+// nlohmann reports a number too large for a double with no position; the error finds it.
+TEST(SceneFile, ANumberTooLargeForADoubleIsFoundInTheText) {
+  EXPECT_EQ(parseError("{\"solver\": {\"dt\": 1e999}}"),
+            "scene.json: solver.dt: 1e999 at line 1, column 19 is too large for a 64-bit float (largest 1.8e+308)");
+  EXPECT_EQ(parseError("{\"solver\": {\"gravity\": [0, -1e999, 0]}}"),
+            "scene.json: solver.gravity[1]: -1e999 at line 1, column 28 is too large for a 64-bit float (largest "
+            "1.8e+308)");
+  EXPECT_EQ(parseError("{\"animation\": {\"keyframes\": [{\"time\": 1}, {\"time\":\n 1E+400}]}}"),
+            "scene.json: animation.keyframes[1].time: 1E+400 at line 2, column 2 is too large for a 64-bit float "
+            "(largest 1.8e+308)");
+  EXPECT_EQ(parseError("1" + std::string(400, '0')), "scene.json: 1" + std::string(400, '0') +
+                                                         " at line 1, column 1 is too large for a 64-bit float "
+                                                         "(largest 1.8e+308)");
 }
 
 TEST(SceneFile, AMissingFileIsAnError) {

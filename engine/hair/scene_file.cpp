@@ -5,6 +5,7 @@
 #include "shared.h"
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
@@ -541,6 +542,24 @@ bool onParseEvent(ParseState& state, json::parse_event_t event, const json& pars
   return true;
 }
 
+// The error for a number too large for a double, which nlohmann reports with no position: the
+// number ("number overflow parsing '1e999'") is found where the parser stopped, one character past
+// it unless the text ends there (a number ends in a digit, what follows it does not).
+std::string overflowError(const ParseState& state, const std::string& what) {
+  size_t quote = what.find('\'');
+  std::string number = quote == std::string::npos ? "" : what.substr(quote + 1, what.rfind('\'') - quote - 1);
+  size_t end = size_t(state.reached - state.text.data());
+  if (end > 0 && !std::isdigit(uint8_t(state.text[end - 1]))) --end;
+  if (number.empty() || number.size() > end || state.text.compare(end - number.size(), number.size(), number) != 0)
+    return "not valid JSON: " + what; // not where it should be: say what nlohmann said
+  std::string field = openPath(state.open);
+  std::ostringstream message;
+  message << (field.empty() ? "" : field + ": ") << number << " at " << textPosition(state.text, end - number.size())
+          << " is too large for a 64-bit float (largest " << std::setprecision(2) << std::numeric_limits<double>::max()
+          << ")";
+  return message.str();
+}
+
 // Parses `text` as JSON, refusing what the scene format cannot mean; the error does not name the file.
 bool parseJson(const std::string& text, json& document, std::string& error) {
   ParseState state{text, text.data(), {}};
@@ -559,10 +578,11 @@ bool parseJson(const std::string& text, json& document, std::string& error) {
     error = "not valid JSON " +
             (at == std::string::npos ? "at byte " + std::to_string(e.byte) + ": " + what : what.substr(at));
     return false;
-  } catch (const json::exception& e) { // e.g. a number too large for a double
+  } catch (const json::exception& e) {
     std::string what = e.what();
     size_t end = what.find("] ");
-    error = "not valid JSON: " + (end == std::string::npos ? what : what.substr(end + 2));
+    what = end == std::string::npos ? what : what.substr(end + 2);
+    error = e.id == 406 ? overflowError(state, what) : "not valid JSON: " + what;
     return false;
   }
   return true;
