@@ -2,6 +2,7 @@
 // defaultScene(); a file names only what differs. Unknown fields, wrong types, out-of-range or
 // non-finite values are errors naming the file, the field's path and the reason, e.g.
 //   scene.json: strands.count: must be an integer from 1 to 67108864 (got -3)
+// and so are a field given twice and arrays or objects nested more than 32 deep, with where they are.
 // The schema is the README's table; `sceneToJson(defaultScene())` is samples/strands/scenes/default.json.
 #pragma once
 #include "scene.h"
