@@ -93,7 +93,16 @@ TEST(SceneFile, BadScenesGetOneClearError) {
       parseError("{\"output\": {\"expansion\": \"mesh\"}}"),
       "scene.json: output.expansion: must be one of \"auto\", \"geometry\", \"vertex\", \"compute\" (got \"mesh\")");
   EXPECT_EQ(parseError("{\"camera\": {\"eye\": [0, 0, 1], \"target\": [0, 0, 1]}}"),
-            "scene.json: camera.target: must differ from camera.eye");
+            "scene.json: camera.target: must differ from camera.eye, by more than rounds to 0");
+  // Directions are normalized in double, where these lengths are 0 (and NaN had reached the GPU).
+  EXPECT_EQ(parseError("{\"camera\": {\"eye\": [0, 0, 1e-300], \"target\": [0, 0, 0]}}"),
+            "scene.json: camera.target: must differ from camera.eye, by more than rounds to 0");
+  EXPECT_EQ(parseError("{\"light\": {\"direction\": [1e-300, 0, 0]}}"),
+            "scene.json: light.direction: must not be the zero vector, nor so short that its length rounds to 0 "
+            "(got [1e-300,0,0])");
+  EXPECT_EQ(parseError("{\"strands\": {\"region_axis\": [0, 0, 0]}}"),
+            "scene.json: strands.region_axis: must not be the zero vector, nor so short that its length rounds to 0 "
+            "(got [0,0,0])");
 }
 
 // A value nested thousands deep is refused where the parser reaches the level past the limit, and

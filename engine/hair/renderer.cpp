@@ -21,7 +21,7 @@ gpu::Material materialBlock(const Scene& scene) {
   const MaterialSettings& m = scene.material;
   gpu::Material block = {};
   const Light& light = scene.light;
-  block.lightDirection = glm::vec4(glm::normalize(glm::vec3(light.direction)), 0.0f);
+  block.lightDirection = glm::vec4(glm::vec3(glm::normalize(light.direction)), 0.0f); // in double: a float may be 0
   block.lightColor = glm::vec4(glm::vec3(light.color), float(light.intensity));
   block.diffuseColor = glm::vec4(glm::vec3(m.diffuseColor), float(m.diffuseScale));
   block.specularColor1 = glm::vec4(glm::vec3(m.specularColor1), float(m.shininess1));

@@ -146,7 +146,10 @@ public:
       }
       result[i] = component.get<double>();
     }
-    if (nonZero && result == glm::dvec3(0.0)) return fail(key, "must not be the zero vector");
+    // A direction is normalized, in double: components as small as 1e-300 square to 0 there.
+    if (nonZero && !(glm::length(result) > 0.0))
+      return fail(key, "must not be the zero vector, nor so short that its length rounds to 0 (got " +
+                           shortText(*value) + ")");
     out = result;
   }
 
@@ -339,7 +342,8 @@ void readScene(Reader& r, Scene& scene) {
     c.number("near", scene.camera.nearMeters, 0.0, 1e3, true);
     c.number("far", scene.camera.farMeters, 0.0, 1e7, true);
     if (c.ok() && scene.camera.farMeters <= scene.camera.nearMeters) c.fail("far", "must be greater than camera.near");
-    if (c.ok() && scene.camera.eye == scene.camera.target) c.fail("target", "must differ from camera.eye");
+    if (c.ok() && !(glm::length(scene.camera.target - scene.camera.eye) > 0.0)) // the view direction is normalized
+      c.fail("target", "must differ from camera.eye, by more than rounds to 0");
   });
   r.object("output", [&](Reader& o) {
     o.count("width", scene.width, 16, 16384);
