@@ -6,7 +6,12 @@
 
 #include "vk/image_file.h"
 
+#include <sys/stat.h>
+
 #include <algorithm>
+#include <cerrno>
+#include <cstring>
+#include <filesystem>
 #include <fstream>
 #include <map>
 #include <regex>
@@ -170,6 +175,60 @@ TEST(Cli, AFailedWriteLeavesNoFile) {
   result = runStrands("render --frames 2 --out '" STRANDS_TEST_OUTPUT_DIR "'"); // a folder
   EXPECT_EQ(result.status, 2) << result.output;
   EXPECT_NE(result.output.find(": cannot write (Is a directory)"), std::string::npos) << result.output;
+}
+
+// A fresh, empty folder under the test output folder.
+std::string freshFolder(const std::string& name) {
+  std::string dir = std::string(STRANDS_TEST_OUTPUT_DIR) + "/" + name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
+// The smallest runs that write an output, each followed by the output's flag.
+const char* const kSmallOutputRuns[] = {"render --frames 1 --strands 10 --width 16 --height 16 --out",
+                                        "bench --frames 1 --warmup 0 --strands 10 --width 16 --height 16 --json",
+                                        "bench --sweep --quick --frames 1 --json"};
+
+// An output that exists and is not a regular file is refused before the run and left as it is: the
+// rename had replaced it with a regular file (as root, `render --out /dev/null` replaced /dev/null).
+TEST(Cli, AnOutputThatIsNotARegularFileIsRefused) {
+  std::string fifo = freshFolder("fifo_output") + "/fifo";
+  ASSERT_EQ(mkfifo(fifo.c_str(), 0666), 0) << std::strerror(errno);
+  for (const char* run : kSmallOutputRuns) {
+    CommandResult result = runStrands(std::string(run) + " '" + fifo + "'");
+    EXPECT_EQ(result.status, 2) << run << "\n" << result.output;
+    EXPECT_NE(result.output.find(fifo + ": not a regular file (a FIFO), so it is not replaced"), std::string::npos)
+        << run << "\n"
+        << result.output;
+    EXPECT_EQ(result.output.find("simulation"), std::string::npos) << "refused before the run: " << result.output;
+    EXPECT_TRUE(std::filesystem::is_fifo(fifo)) << run;
+  }
+}
+
+// An output that is a symbolic link is written through, as a shell's `>` writes: the link's target
+// (here relative to the link, and once not there yet) gets the new content, and the link stays a link.
+TEST(Cli, AnOutputLinkIsWrittenThrough) {
+  std::string dir = freshFolder("linked_output");
+  std::ofstream(dir + "/image.png") << "old";
+  std::filesystem::create_symlink("image.png", dir + "/image_link.png");
+  std::filesystem::create_symlink("new.png", dir + "/new_link.png");
+  for (const char* name : {"image", "new"}) {
+    std::string link = dir + "/" + name + "_link.png";
+    CommandResult result = runStrands(std::string(kSmallOutputRuns[0]) + " '" + link + "'");
+    ASSERT_EQ(result.status, 0) << result.output;
+    EXPECT_TRUE(std::filesystem::is_symlink(link)) << link;
+    vk::Rgba8Image image;
+    std::string error;
+    EXPECT_TRUE(vk::readPng(dir + "/" + name + ".png", image, error)) << error;
+    EXPECT_EQ(image.width, 16u);
+  }
+  std::ofstream(dir + "/bench.json") << "old";
+  std::filesystem::create_symlink(dir + "/bench.json", dir + "/bench_link.json"); // an absolute target
+  CommandResult result = runStrands(std::string(kSmallOutputRuns[1]) + " '" + dir + "/bench_link.json'");
+  ASSERT_EQ(result.status, 0) << result.output;
+  EXPECT_TRUE(std::filesystem::is_symlink(dir + "/bench_link.json"));
+  EXPECT_EQ(nlohmann::json::parse(std::ifstream(dir + "/bench.json"))["strands"], 10);
 }
 
 TEST(Cli, BenchWritesMedianAndP95PerPass) {

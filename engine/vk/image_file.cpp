@@ -7,12 +7,14 @@
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <unistd.h>
 
 namespace vk {
 
 bool writePng(const std::string& path, const Rgba8Image& image, std::string& error) {
-  std::string temporary = path + ".partial-" + std::to_string(getpid());
+  std::string target = writeTarget(path);
+  std::string temporary = target + ".partial-" + std::to_string(getpid());
   int ok = stbi_write_png(temporary.c_str(), int(image.width), int(image.height), 4, image.texels.data(),
                           int(image.width * 4));
   if (!ok) {
@@ -20,12 +22,24 @@ bool writePng(const std::string& path, const Rgba8Image& image, std::string& err
     std::remove(temporary.c_str());
     return false;
   }
-  if (std::rename(temporary.c_str(), path.c_str()) != 0) {
+  if (std::rename(temporary.c_str(), target.c_str()) != 0) {
     error = path + ": cannot write (" + std::strerror(errno) + ")";
     std::remove(temporary.c_str());
     return false;
   }
   return true;
+}
+
+std::string writeTarget(const std::string& path) {
+  std::filesystem::path target = path;
+  std::error_code error;
+  // As many links as the kernel follows; a longer chain (or a loop) is left for the write to fail on.
+  for (int links = 0; links < 40 && std::filesystem::is_symlink(target, error); ++links) {
+    std::filesystem::path next = std::filesystem::read_symlink(target, error);
+    if (error) break;
+    target = next.is_absolute() ? next : target.parent_path() / next;
+  }
+  return target.string();
 }
 
 bool readPng(const std::string& path, Rgba8Image& image, std::string& error) {

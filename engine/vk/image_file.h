@@ -16,6 +16,11 @@ struct Rgba8Image {
 };
 
 bool writePng(const std::string& path, const Rgba8Image& image, std::string& error);
+
+// The file a write to `path` replaces: where `path` is a symbolic link, the file it finally names
+// (which need not exist yet). The temporary file goes beside it and is renamed over it, so a link
+// stays a link and its target gets the new content, as a plain write through the link would.
+std::string writeTarget(const std::string& path);
 bool readPng(const std::string& path, Rgba8Image& image, std::string& error);
 
 // Copies an RGBA8 image in TRANSFER_SRC_OPTIMAL layout to the host, and waits.

@@ -1,6 +1,8 @@
 // Quantiles and atomic writes.
 #include "stats.h"
 
+#include "vk/image_file.h"
+
 #include <algorithm>
 #include <cerrno>
 #include <cmath>
@@ -22,11 +24,12 @@ double quantile(std::vector<double> samples, double q) {
 }
 
 bool writeFileAtomic(const std::string& path, const std::string& content, std::string& error) {
-  std::string temporary = path + ".partial-" + std::to_string(getpid());
+  std::string target = vk::writeTarget(path);
+  std::string temporary = target + ".partial-" + std::to_string(getpid());
   std::FILE* file = std::fopen(temporary.c_str(), "wb");
   bool ok = file && std::fwrite(content.data(), 1, content.size(), file) == content.size();
   if (file) ok = std::fclose(file) == 0 && ok;
-  if (ok) ok = std::rename(temporary.c_str(), path.c_str()) == 0;
+  if (ok) ok = std::rename(temporary.c_str(), target.c_str()) == 0;
   if (!ok) {
     error = path + ": cannot write (" + std::strerror(errno) + ")";
     std::remove(temporary.c_str());
@@ -35,13 +38,22 @@ bool writeFileAtomic(const std::string& path, const std::string& content, std::s
 }
 
 std::string whyUnwritable(const std::string& path) {
-  size_t slash = path.find_last_of('/');
-  std::string folder = slash == std::string::npos ? "." : slash == 0 ? "/" : path.substr(0, slash);
-  if (access(folder.c_str(), W_OK | X_OK) != 0)
-    return path + ": cannot write (" + std::strerror(errno) + ")";
+  std::string target = vk::writeTarget(path);
+  // The rename would replace whatever is there: a device, a FIFO or a socket (as root, /dev/null
+  // itself) must be refused, not swapped for a regular file.
   struct stat info;
-  if (stat(path.c_str(), &info) == 0 && S_ISDIR(info.st_mode))
-    return path + ": cannot write (" + std::strerror(EISDIR) + ")";
+  if (stat(target.c_str(), &info) == 0 && !S_ISREG(info.st_mode)) {
+    if (S_ISDIR(info.st_mode)) return path + ": cannot write (" + std::strerror(EISDIR) + ")";
+    const char* kind = S_ISCHR(info.st_mode)    ? "a character device"
+                       : S_ISBLK(info.st_mode)  ? "a block device"
+                       : S_ISFIFO(info.st_mode) ? "a FIFO"
+                       : S_ISSOCK(info.st_mode) ? "a socket"
+                                                : "a special file";
+    return path + ": not a regular file (" + kind + "), so it is not replaced";
+  }
+  size_t slash = target.find_last_of('/');
+  std::string folder = slash == std::string::npos ? "." : slash == 0 ? "/" : target.substr(0, slash);
+  if (access(folder.c_str(), W_OK | X_OK) != 0) return path + ": cannot write (" + std::strerror(errno) + ")";
   return "";
 }
 

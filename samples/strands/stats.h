@@ -9,11 +9,12 @@ namespace app {
 double quantile(std::vector<double> samples, double q);
 inline double median(const std::vector<double>& samples) { return quantile(samples, 0.5); }
 
-// Writes `content` to `path` through a temporary file renamed into place: never half-written.
+// Writes `content` to `path` through a temporary file renamed into place: never half-written. A
+// symbolic link is written through (vk::writeTarget).
 bool writeFileAtomic(const std::string& path, const std::string& content, std::string& error);
 
 // Why `path` could not be written ("" when it could: its folder exists and may be written, and it
-// is not a folder itself), in writeFileAtomic's words, so a run can refuse before it starts.
+// is a regular file or nothing yet), in writeFileAtomic's words, so a run can refuse before it starts.
 std::string whyUnwritable(const std::string& path);
 
 } // namespace app
