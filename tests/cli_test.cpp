@@ -33,6 +33,9 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
   expectUsageError("render --bogus", "strands render: unknown option '--bogus'");
   expectUsageError("render --json x.json", "strands render: unknown option '--json'");
   expectUsageError("render --out", "strands render: --out needs a value (PATH)");
+  expectUsageError("render --out ''", "strands render: --out: must be a path (got '')");
+  expectUsageError("bench --json ''", "strands bench: --json: must be a path (got '')");
+  expectUsageError("study --out ''", "strands study: --out: must be a path (got '')");
   expectUsageError("render --frames -3", "strands render: --frames: must be a positive integer (got '-3')");
   expectUsageError("render --frames 3x", "strands render: --frames: must be a positive integer (got '3x')");
   expectUsageError("render --strands 100000000",

@@ -68,6 +68,14 @@ std::string parseVector(const std::string& value, glm::dvec3& out) {
   return "";
 }
 
+// An output path; an empty one names nothing (render had run every frame and then failed, bench had
+// quietly written no JSON).
+std::string parsePath(const std::string& value, std::string& out) {
+  if (value.empty()) return "must be a path" + got(value);
+  out = value;
+  return "";
+}
+
 constexpr uint64_t kMaxParticles = 1ull << 26; // 64 Mi particles: 1 GiB of vec4 per buffer
 
 const std::vector<Flag>& flags() {
@@ -87,7 +95,7 @@ const std::vector<Flag>& flags() {
       {"--frames", "view render bench", "N", "frames to simulate (render: 90; bench: 120 after warm-up; view: until closed)",
        [](Options& o, const std::string& v) { return parseCount(v, 1, 10000000, o.frames); }},
       {"--out", "render study", "PATH", "render: the PNG to write (out/strands.png); study: the folder (out/study)",
-       [](Options& o, const std::string& v) { o.out = v; return std::string(); }},
+       [](Options& o, const std::string& v) { return parsePath(v, o.out); }},
       {"--diagnostics", "view bench", nullptr, "report stretch, penetration and energy, computed on the GPU",
        [](Options& o, const std::string&) { o.diagnostics = true; return std::string(); }},
       {"--cpu-baseline", "bench", nullptr, "also time the same step on the CPU, on one thread and on all",
@@ -97,7 +105,7 @@ const std::vector<Flag>& flags() {
       {"--quick", "study bench", nullptr, "study: 3 knob values, 5 scenes, 30 frames; bench --sweep: 2 sizes each (for CI)",
        [](Options& o, const std::string&) { o.quick = true; return std::string(); }},
       {"--json", "bench", "FILE", "also write the results as JSON",
-       [](Options& o, const std::string& v) { o.json = v; return std::string(); }},
+       [](Options& o, const std::string& v) { return parsePath(v, o.json); }},
       {"--warmup", "bench", "N", "frames run before timing (default 10)",
        [](Options& o, const std::string& v) { return parseCount(v, 0, 100000, o.warmup); }},
       {"--width", "view render bench plan", "W", "image width in pixels (default 1280)",
