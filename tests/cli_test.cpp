@@ -209,6 +209,18 @@ TEST(Cli, AnOutputThatIsNotARegularFileIsRefused) {
   }
 }
 
+// A folder that takes no new file is refused before the run, with the OS's reason, also as root:
+// access(W_OK) had allowed /sys to root, and the write failed after the frames (status 1).
+TEST(Cli, AnOutputFolderThatTakesNoFileIsRefused) {
+  for (const char* run : kSmallOutputRuns) {
+    CommandResult result = runStrands(std::string(run) + " /sys/strands_output");
+    EXPECT_EQ(result.status, 2) << run << "\n" << result.output;
+    EXPECT_NE(result.output.find("/sys/strands_output: cannot write ("), std::string::npos) << result.output;
+    EXPECT_EQ(result.output.find("simulation"), std::string::npos) << "refused before the run: " << result.output;
+    EXPECT_FALSE(std::filesystem::exists("/sys/strands_output")) << run;
+  }
+}
+
 // An output that is a symbolic link is written through, as a shell's `>` writes: the link's target
 // (here relative to the link, and once not there yet) gets the new content, and the link stays a link.
 TEST(Cli, AnOutputLinkIsWrittenThrough) {

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fcntl.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
@@ -51,9 +52,14 @@ std::string whyUnwritable(const std::string& path) {
                                                 : "a special file";
     return path + ": not a regular file (" + kind + "), so it is not replaced";
   }
-  size_t slash = target.find_last_of('/');
-  std::string folder = slash == std::string::npos ? "." : slash == 0 ? "/" : target.substr(0, slash);
-  if (access(folder.c_str(), W_OK | X_OK) != 0) return path + ": cannot write (" + std::strerror(errno) + ")";
+  // The write's own temporary file, made and removed: access(W_OK) goes by the permission bits,
+  // which root passes, so it allowed folders such as /sys and /proc that take no new file, and the
+  // write failed after the frames.
+  std::string probe = target + ".partial-" + std::to_string(getpid());
+  int file = open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0666);
+  if (file < 0) return path + ": cannot write (" + std::strerror(errno) + ")";
+  close(file);
+  unlink(probe.c_str());
   return "";
 }
 

@@ -13,8 +13,9 @@ inline double median(const std::vector<double>& samples) { return quantile(sampl
 // symbolic link is written through (vk::writeTarget).
 bool writeFileAtomic(const std::string& path, const std::string& content, std::string& error);
 
-// Why `path` could not be written ("" when it could: its folder exists and may be written, and it
-// is a regular file or nothing yet), in writeFileAtomic's words, so a run can refuse before it starts.
+// Why `path` could not be written ("" when it could: its temporary file could be made beside it,
+// and it is a regular file or nothing yet), in writeFileAtomic's words, so a run can refuse before
+// it starts.
 std::string whyUnwritable(const std::string& path);
 
 } // namespace app
