@@ -221,6 +221,50 @@ TEST(Cli, AnOutputFolderThatTakesNoFileIsRefused) {
   }
 }
 
+// Every file a run writes is checked before the runs, not only the one named: the sweep's Markdown
+// beside its JSON, and each of the study's files, which had been found only after the whole study
+// (status 1). The study's folder says why it cannot be had.
+TEST(Cli, EveryOutputIsCheckedBeforeTheRuns) {
+  std::string dir = freshFolder("every_output");
+  std::filesystem::create_directory(dir + "/sweep.md");
+  CommandResult result = runStrands("bench --sweep --quick --frames 1 --json '" + dir + "/sweep.json'");
+  EXPECT_EQ(result.status, 2) << result.output;
+  EXPECT_NE(result.output.find(dir + "/sweep.md: cannot write (Is a directory)"), std::string::npos) << result.output;
+  EXPECT_EQ(result.output.find("bandwidth probe"), std::string::npos) << "refused before the rows: " << result.output;
+  EXPECT_FALSE(std::filesystem::exists(dir + "/sweep.json"));
+
+  std::filesystem::create_directory(dir + "/study");
+  std::filesystem::create_directory(dir + "/study/study.json");
+  result = runStrands("study --quick --out '" + dir + "/study'");
+  EXPECT_EQ(result.status, 2) << result.output;
+  EXPECT_NE(result.output.find("strands study: " + dir + "/study/study.json: cannot write (Is a directory)"),
+            std::string::npos)
+      << result.output;
+  EXPECT_EQ(result.output.find("[1/"), std::string::npos) << "refused before the runs: " << result.output;
+  std::filesystem::remove(dir + "/study/study.json");
+  std::string plot = dir + "/study/driven_root_projections.png";
+  ASSERT_EQ(mkfifo(plot.c_str(), 0666), 0) << std::strerror(errno);
+  result = runStrands("study --quick --out '" + dir + "/study'");
+  EXPECT_EQ(result.status, 2) << result.output;
+  EXPECT_NE(result.output.find(plot + ": not a regular file (a FIFO), so it is not replaced"), std::string::npos)
+      << result.output;
+  EXPECT_EQ(result.output.find("[1/"), std::string::npos) << "refused before the runs: " << result.output;
+  EXPECT_TRUE(std::filesystem::is_fifo(plot));
+  EXPECT_EQ(std::vector<std::filesystem::path>(std::filesystem::directory_iterator(dir + "/study"), {}),
+            std::vector<std::filesystem::path>{plot})
+      << "nothing was written";
+
+  std::ofstream(dir + "/a_file") << "kept";
+  expectUsageError("study --out '" + dir + "/a_file'",
+                   "strands study: --out " + dir + "/a_file: exists and is not a folder");
+  std::string kept;
+  std::ifstream(dir + "/a_file") >> kept;
+  EXPECT_EQ(kept, "kept");
+  expectUsageError("study --out '" + dir + "/missing/study'",
+                   "strands study: --out " + dir +
+                       "/missing/study: cannot create the folder (No such file or directory)");
+}
+
 // An output that is a symbolic link is written through, as a shell's `>` writes: the link's target
 // (here relative to the link, and once not there yet) gets the new content, and the link stays a link.
 TEST(Cli, AnOutputLinkIsWrittenThrough) {

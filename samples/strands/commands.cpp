@@ -28,11 +28,13 @@ int startApp(App& app, const AppOptions& options, const std::string& command) {
   return created == Created::BadInput ? kExitUsage : kExitFailure;
 }
 
-int refuseUnwritable(const std::string& path, const std::string& command) {
-  std::string error = path.empty() ? "" : whyUnwritable(path);
-  if (error.empty()) return -1;
-  std::fprintf(stderr, "strands %s: %s\n", command.c_str(), error.c_str());
-  return kExitUsage;
+int refuseUnwritable(const std::vector<std::string>& paths, const std::string& command) {
+  for (const std::string& path : paths)
+    if (std::string error = path.empty() ? "" : whyUnwritable(path); !error.empty()) {
+      std::fprintf(stderr, "strands %s: %s\n", command.c_str(), error.c_str());
+      return kExitUsage;
+    }
+  return -1;
 }
 
 int validationStatus(const Options& options, const std::string& command) {
@@ -155,7 +157,7 @@ int runRender(const Options& options) {
   appOptions.scene = options.scene;
   if (int status = startApp(app, appOptions, "render"); status >= 0) return status;
   if (options.out == Options{}.out) mkdir("out", 0777); // the default's folder, as `make run` makes it
-  if (int status = refuseUnwritable(options.out, "render"); status >= 0) { // before the frames run
+  if (int status = refuseUnwritable({options.out}, "render"); status >= 0) { // before the frames run
     destroyApp(app);
     return status;
   }
@@ -213,7 +215,7 @@ int runBench(const Options& options) {
   appOptions.scene = options.scene;
   appOptions.diagnostics = options.diagnostics;
   if (int status = startApp(app, appOptions, "bench"); status >= 0) return status;
-  if (int status = refuseUnwritable(options.json, "bench"); status >= 0) { // before the frames run
+  if (int status = refuseUnwritable({options.json}, "bench"); status >= 0) { // before the frames run
     destroyApp(app);
     return status;
   }

@@ -13,8 +13,9 @@ int runPlan(const Options& options);
 struct App;
 struct AppOptions;
 int startApp(App& app, const AppOptions& options, const std::string& command);
-// Prints why `path` (if any) cannot be written and returns kExitUsage; -1 when it can.
-int refuseUnwritable(const std::string& path, const std::string& command);
+// Prints why the first of `paths` that cannot be written cannot (empty paths are skipped: outputs
+// not asked for) and returns kExitUsage; -1 when all can.
+int refuseUnwritable(const std::vector<std::string>& paths, const std::string& command);
 // Prints the validation count and returns kExitFailure if any message was reported under --validate.
 int validationStatus(const Options& options, const std::string& command);
 

@@ -2,6 +2,7 @@
 #include "study.h"
 
 #include "app.h"
+#include "commands.h"
 #include "plot.h"
 #include "stats.h"
 
@@ -15,6 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -333,6 +335,20 @@ std::string markdownOf(const std::vector<StudyResult>& results, const std::vecto
   return md;
 }
 
+std::string plotPath(const std::string& dir, const StudyCase& c, bool byProjections) {
+  return dir + "/" + c.name + (byProjections ? "_projections.png" : "_gpu_ms.png");
+}
+
+// Every file the study writes into `dir`, in the order writeOutputs writes them (study.json,
+// study.csv, study.md, then two plots a case), so that each can be checked before the runs.
+std::vector<std::string> outputPaths(const std::string& dir, const std::vector<StudyCase>& cases) {
+  std::vector<std::string> paths = {dir + "/study.json", dir + "/study.csv", dir + "/study.md"};
+  for (const StudyCase& c : cases)
+    for (bool byProjections : {false, true})
+      paths.push_back(plotPath(dir, c, byProjections));
+  return paths;
+}
+
 bool writePlots(const std::vector<StudyResult>& results, const std::vector<StudyCase>& cases, const std::string& dir,
                 const std::vector<std::string>& caption, std::string& error) {
   for (const StudyCase& c : cases)
@@ -353,8 +369,7 @@ bool writePlots(const std::vector<StudyResult>& results, const std::vector<Study
         curve.y.push_back(headlineError(r));
       }
       for (auto& [name, curve] : series) plot.series.push_back(curve);
-      std::string path = dir + "/" + c.name + (byProjections ? "_projections.png" : "_gpu_ms.png");
-      if (!writeLogLogPlot(path, plot, error)) return false;
+      if (!writeLogLogPlot(plotPath(dir, c, byProjections), plot, error)) return false;
     }
   return true;
 }
@@ -368,22 +383,31 @@ bool writeOutputs(const std::vector<StudyResult>& results, const std::vector<Stu
   for (const StudyCase& c : cases)
     if (const StudyResult* best = cheapestUnderTolerance(results, c.name)) json["cheapest_under_tolerance"][c.name] = resultJson(*best);
   std::vector<std::string> caption = {device};
-  return writeFileAtomic(dir + "/study.json", json.dump(2) + "\n", error) &&
-         writeFileAtomic(dir + "/study.csv", csvOf(results), error) &&
-         writeFileAtomic(dir + "/study.md", markdownOf(results, cases, device), error) &&
+  std::vector<std::string> paths = outputPaths(dir, cases);
+  return writeFileAtomic(paths[0], json.dump(2) + "\n", error) && writeFileAtomic(paths[1], csvOf(results), error) &&
+         writeFileAtomic(paths[2], markdownOf(results, cases, device), error) &&
          writePlots(results, cases, dir, caption, error);
+}
+
+// Why the output folder cannot be used ("" when it can); it is made if missing.
+std::string whyNoFolder(const std::string& dir) {
+  if (mkdir(dir.c_str(), 0755) == 0) return "";
+  if (errno != EEXIST) return "--out " + dir + ": cannot create the folder (" + std::strerror(errno) + ")";
+  struct stat info;
+  if (stat(dir.c_str(), &info) != 0 || !S_ISDIR(info.st_mode)) return "--out " + dir + ": exists and is not a folder";
+  return "";
 }
 
 } // namespace
 
 int runStudy(const Options& options) {
-  std::string error;
-  mkdir(options.out.c_str(), 0755);
-  struct stat info;
-  if (stat(options.out.c_str(), &info) != 0 || !S_ISDIR(info.st_mode)) {
-    std::fprintf(stderr, "strands study: --out %s: cannot create the folder\n", options.out.c_str());
+  std::string error = whyNoFolder(options.out);
+  if (!error.empty()) {
+    std::fprintf(stderr, "strands study: %s\n", error.c_str());
     return kExitUsage;
   }
+  std::vector<StudyCase> cases = studyCases(options.quick);
+  if (int status = refuseUnwritable(outputPaths(options.out, cases), "study"); status >= 0) return status;
   vk::Context context;
   if (!vk::createInstance(context, options.context, error) || !vk::createDevice(context, options.context, VK_NULL_HANDLE, error)) {
     std::fprintf(stderr, "strands study: %s\n", error.c_str());
@@ -391,7 +415,6 @@ int runStudy(const Options& options) {
     return options.context.deviceIndex >= 0 ? kExitUsage : kExitFailure;
   }
   std::printf("device: %s (%s)\n", context.deviceName.c_str(), context.driverName.c_str());
-  std::vector<StudyCase> cases = studyCases(options.quick);
   std::vector<StudyConfig> configs = studyConfigs(options.quick);
   std::vector<StudyResult> results;
   size_t total = cases.size() * configs.size(), done = 0;

@@ -190,6 +190,17 @@ LogLogPlot scalingPlot(const nlohmann::json& sweep) {
   return plot;
 }
 
+// What --json FILE writes: FILE, and beside it STEM.md and STEM_simulation.png (STEM: FILE less .json).
+struct SweepOutputs {
+  std::string json, markdown, plot;
+};
+
+SweepOutputs sweepOutputs(const std::string& json) {
+  bool suffix = json.size() > 5 && json.substr(json.size() - 5) == ".json";
+  std::string stem = suffix ? json.substr(0, json.size() - 5) : json;
+  return {json, stem + ".md", stem + "_simulation.png"};
+}
+
 } // namespace
 
 int runSweep(const Options& options) {
@@ -201,7 +212,9 @@ int runSweep(const Options& options) {
     vk::destroyContext(context);
     return options.context.deviceIndex >= 0 ? kExitUsage : kExitFailure;
   }
-  if (int status = refuseUnwritable(options.json, "bench"); status >= 0) { // before the rows run
+  // Every output, before the rows run.
+  SweepOutputs outputs = options.json.empty() ? SweepOutputs{} : sweepOutputs(options.json);
+  if (int status = refuseUnwritable({outputs.json, outputs.markdown, outputs.plot}, "bench"); status >= 0) {
     vk::destroyContext(context);
     return status;
   }
@@ -263,15 +276,12 @@ int runSweep(const Options& options) {
       std::fprintf(stderr, "strands bench: %s\n", error.c_str());
       return kExitFailure;
     }
-    std::string stem = options.json.size() > 5 && options.json.substr(options.json.size() - 5) == ".json"
-                           ? options.json.substr(0, options.json.size() - 5)
-                           : options.json;
-    if (!writeFileAtomic(stem + ".md", markdownOf(result), error) ||
-        !writeLogLogPlot(stem + "_simulation.png", scalingPlot(result), error)) {
+    if (!writeFileAtomic(outputs.markdown, markdownOf(result), error) ||
+        !writeLogLogPlot(outputs.plot, scalingPlot(result), error)) {
       std::fprintf(stderr, "strands bench: %s\n", error.c_str());
       return kExitFailure;
     }
-    std::printf("wrote %s, %s.md and %s_simulation.png\n", options.json.c_str(), stem.c_str(), stem.c_str());
+    std::printf("wrote %s, %s and %s\n", outputs.json.c_str(), outputs.markdown.c_str(), outputs.plot.c_str());
   }
   return kExitOk;
 }
