@@ -57,6 +57,8 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
   expectUsageError("render --gravity 0,inf,0",
                    "strands render: --gravity: component 2 must be a finite number (got 'inf')");
   expectUsageError("render --gravity 1,2", "strands render: --gravity: must be three numbers x,y,z (got '1,2')");
+  expectUsageError("render --gravity 0,0,0,", "strands render: --gravity: must be three numbers x,y,z (got '0,0,0,')");
+  expectUsageError("render --gravity ,0,0", "strands render: --gravity: component 1 must be a finite number (got '')");
   expectUsageError("render --particles 1", "strands render: --particles: must be an integer from 2 to 4096 (got '1')");
   expectUsageError("render --strands 40000000 --particles 16",
                    "strands render: --strands x --particles: 640000000 particles is more than the limit");

@@ -57,9 +57,13 @@ std::string parseNumber(const std::string& value, double low, double high, bool 
 }
 
 std::string parseVector(const std::string& value, glm::dvec3& out) {
-  std::vector<std::string> parts;
-  std::stringstream stream(value);
-  for (std::string part; std::getline(stream, part, ',');) parts.push_back(part);
+  // Split at every comma, so that an empty last part counts (getline drops it, and took "0,0,0,").
+  std::vector<std::string> parts(1);
+  for (char c : value)
+    if (c == ',')
+      parts.emplace_back();
+    else
+      parts.back() += c;
   if (parts.size() != 3) return "must be three numbers x,y,z" + got(value);
   for (int i = 0; i < 3; ++i) {
     std::string error = parseNumber(parts[i], -1e4, 1e4, false, out[i]);
