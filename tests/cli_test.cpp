@@ -72,6 +72,9 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
                    "largest storage buffer");
   expectUsageError("render --expansion mesh", "--expansion: must be auto, geometry, vertex or compute (got 'mesh')");
   expectUsageError("plan --scene /no/such.json", "strands plan: /no/such.json: cannot open the scene file");
+  // study runs its own scenes: --scene is not one of its options, whether or not the file is there.
+  expectUsageError("study --scene /no/such.json", "strands study: unknown option '--scene'");
+  expectUsageError("study --scene '" STRANDS_SCENE_DIR "/default.json'", "strands study: unknown option '--scene'");
 }
 
 TEST(Cli, HelpListsTheOptionsAndSucceeds) {

@@ -217,19 +217,11 @@ Parse parseOptions(int argc, char** argv, Options& options, std::string& message
   options.command = command;
   if (command == "study") options.out = "out/study";
   std::string prefix = "strands " + command + ": ";
-  // The scene file comes first, wherever --scene stands, so the other flags override it.
-  for (int i = 2; i + 1 < argc; ++i)
-    if (std::string(argv[i]) == "--scene") {
-      options.scenePath = argv[i + 1];
-      if (!hair::loadScene(options.scenePath, options.scene, message)) {
-        message = prefix + message;
-        return Parse::Error;
-      }
-    }
-  std::vector<std::string> given;
+  // First every word: a flag the command takes, with its value. Only then the scene file, wherever
+  // --scene stands, so the other flags override it; a command without --scene never reads one.
+  std::vector<std::pair<const Flag*, std::string>> given;
   for (int i = 2; i < argc; ++i) {
     std::string argument = argv[i];
-    given.push_back(argument);
     if (argument == "--help" || argument == "-h") {
       message = commandUsage(command);
       return Parse::Help;
@@ -249,18 +241,32 @@ Parse parseOptions(int argc, char** argv, Options& options, std::string& message
       }
       value = argv[++i];
     }
-    std::string error = match->apply(options, value);
-    bool emitterFlag = argument == "--strands" || argument == "--particles" || argument == "--length";
+    given.push_back({match, value});
+  }
+  auto isGiven = [&](const std::string& name) {
+    return std::any_of(given.begin(), given.end(), [&](const auto& flag) { return flag.first->name == name; });
+  };
+  for (const auto& [flag, value] : given)
+    if (std::string(flag->name) == "--scene") {
+      options.scenePath = value;
+      if (!hair::loadScene(options.scenePath, options.scene, message)) {
+        message = prefix + message;
+        return Parse::Error;
+      }
+    }
+  for (const auto& [flag, value] : given) {
+    std::string name = flag->name, error = flag->apply(options, value);
+    bool emitterFlag = name == "--strands" || name == "--particles" || name == "--length";
     if (error.empty() && emitterFlag && options.scene.strands.source == hair::StrandSource::File)
       error = "the scene's strands come from a file (strands.source is \"file\"), so there is nothing to grow";
     if (!error.empty()) {
-      message = prefix + match->name + ": " + error;
+      message = prefix + name + ": " + error;
       return Parse::Error;
     }
   }
   // The sweep is the standard benchmark of the built-in scene: it sets these itself, row by row.
   for (const char* name : {"--scene", "--strands", "--particles", "--width", "--height", "--expansion", "--warmup"})
-    if (options.sweep && std::find(given.begin(), given.end(), name) != given.end()) {
+    if (options.sweep && isGiven(name)) {
       message = prefix + name + ": --sweep sets the scene, the strand and particle counts, the image sizes, the "
                 "paths and the warm-up of each row itself (run `strands bench` without --sweep to time one)";
       return Parse::Error;
