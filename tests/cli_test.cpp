@@ -72,6 +72,12 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
                    "largest storage buffer");
   expectUsageError("render --expansion mesh", "--expansion: must be auto, geometry, vertex or compute (got 'mesh')");
   expectUsageError("plan --scene /no/such.json", "strands plan: /no/such.json: cannot open the scene file");
+  // Each flag once: the last had silently won.
+  expectUsageError("render --frames 1 --frames 2", "strands render: --frames given twice");
+  expectUsageError("render --out a.png --strands 10 --out b.png", "strands render: --out given twice");
+  expectUsageError("render --scene /no/a.json --scene /no/b.json", "strands render: --scene given twice");
+  expectUsageError("bench --validate --validate", "strands bench: --validate given twice");
+  expectUsageError("bench --quick --frames 1", "strands bench: --quick needs --sweep for bench");
   // study runs its own scenes: --scene is not one of its options, whether or not the file is there.
   expectUsageError("study --scene /no/such.json", "strands study: unknown option '--scene'");
   expectUsageError("study --scene '" STRANDS_SCENE_DIR "/default.json'", "strands study: unknown option '--scene'");

@@ -220,6 +220,9 @@ Parse parseOptions(int argc, char** argv, Options& options, std::string& message
   // First every word: a flag the command takes, with its value. Only then the scene file, wherever
   // --scene stands, so the other flags override it; a command without --scene never reads one.
   std::vector<std::pair<const Flag*, std::string>> given;
+  auto isGiven = [&](const std::string& name) {
+    return std::any_of(given.begin(), given.end(), [&](const auto& flag) { return flag.first->name == name; });
+  };
   for (int i = 2; i < argc; ++i) {
     std::string argument = argv[i];
     if (argument == "--help" || argument == "-h") {
@@ -233,6 +236,10 @@ Parse parseOptions(int argc, char** argv, Options& options, std::string& message
       message = prefix + "unknown option '" + argument + "' (strands " + command + " --help lists them)";
       return Parse::Error;
     }
+    if (isGiven(argument)) { // the last had silently won
+      message = prefix + argument + " given twice";
+      return Parse::Error;
+    }
     std::string value;
     if (match->valueName) {
       if (i + 1 >= argc) {
@@ -243,9 +250,6 @@ Parse parseOptions(int argc, char** argv, Options& options, std::string& message
     }
     given.push_back({match, value});
   }
-  auto isGiven = [&](const std::string& name) {
-    return std::any_of(given.begin(), given.end(), [&](const auto& flag) { return flag.first->name == name; });
-  };
   for (const auto& [flag, value] : given)
     if (std::string(flag->name) == "--scene") {
       options.scenePath = value;
@@ -271,6 +275,11 @@ Parse parseOptions(int argc, char** argv, Options& options, std::string& message
                 "paths and the warm-up of each row itself (run `strands bench` without --sweep to time one)";
       return Parse::Error;
     }
+  if (command == "bench" && options.quick && !options.sweep) {
+    message = prefix + "--quick needs --sweep for bench (it runs the sweep's rows at 2 sizes each; a single bench "
+                       "has no rows to cut)";
+    return Parse::Error;
+  }
   uint64_t particles = uint64_t(options.scene.strands.count) * options.scene.strands.particlesPerStrand;
   if (particles > kMaxParticles) {
     message = prefix + "--strands x --particles: " + std::to_string(particles) +
