@@ -27,6 +27,14 @@ void expectUsageError(const std::string& arguments, const std::string& message) 
       << arguments << "\nexpected: " << message << "\ngot: " << result.output;
 }
 
+// A fresh, empty folder under the test output folder.
+std::string freshFolder(const std::string& name) {
+  std::string dir = std::string(STRANDS_TEST_OUTPUT_DIR) + "/" + name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  return dir;
+}
+
 TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
   expectUsageError("", "usage: strands <command>");
   expectUsageError("frobnicate", "strands: unknown command 'frobnicate' (commands: view, render, bench, plan, study)");
@@ -81,6 +89,25 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
   // study runs its own scenes: --scene is not one of its options, whether or not the file is there.
   expectUsageError("study --scene /no/such.json", "strands study: unknown option '--scene'");
   expectUsageError("study --scene '" STRANDS_SCENE_DIR "/default.json'", "strands study: unknown option '--scene'");
+}
+
+// An input that is no file to read whole is refused, saying what it is: a folder had been read as
+// "not valid JSON ... unexpected end of input", and /dev/zero until memory ran out. The scene's
+// asset files go through the same reader.
+TEST(Cli, AnInputThatIsNotAFileIsRefused) {
+  expectUsageError("plan --scene '" STRANDS_SCENE_DIR "'",
+                   "strands plan: " STRANDS_SCENE_DIR ": cannot read the scene file: is a directory");
+  expectUsageError("plan --scene /dev/zero",
+                   "strands plan: /dev/zero: cannot read the scene file: not a regular file (a character device)");
+  std::string dir = freshFolder("device_inputs");
+  std::filesystem::create_symlink("/dev/zero", dir + "/zero.tfx");
+  std::filesystem::create_symlink("/dev/zero", dir + "/zero.glb");
+  std::ofstream(dir + "/hair.json") << R"({"strands": {"source": "file", "file": "zero.tfx"}})";
+  std::ofstream(dir + "/head.json") << R"({"head": {"shape": "mesh", "mesh": "zero.glb"}})";
+  expectUsageError("plan --scene '" + dir + "/hair.json'",
+                   "zero.tfx: cannot read: not a regular file (a character device)");
+  expectUsageError("plan --scene '" + dir + "/head.json'",
+                   "zero.glb: cannot read: not a regular file (a character device)");
 }
 
 TEST(Cli, HelpListsTheOptionsAndSucceeds) {
@@ -189,14 +216,6 @@ TEST(Cli, AFailedWriteLeavesNoFile) {
   result = runStrands("render --frames 2 --out '" STRANDS_TEST_OUTPUT_DIR "'"); // a folder
   EXPECT_EQ(result.status, 2) << result.output;
   EXPECT_NE(result.output.find(": cannot write (Is a directory)"), std::string::npos) << result.output;
-}
-
-// A fresh, empty folder under the test output folder.
-std::string freshFolder(const std::string& name) {
-  std::string dir = std::string(STRANDS_TEST_OUTPUT_DIR) + "/" + name;
-  std::filesystem::remove_all(dir);
-  std::filesystem::create_directories(dir);
-  return dir;
 }
 
 // The smallest runs that write an output, each followed by the output's flag.

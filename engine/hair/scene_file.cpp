@@ -3,6 +3,7 @@
 #include "scene_file.h"
 
 #include "shared.h"
+#include "strand_files.h"
 
 #include <algorithm>
 #include <cctype>
@@ -653,6 +654,10 @@ bool parseScene(const std::string& text, const std::string& name, const std::str
 }
 
 bool loadScene(const std::string& path, Scene& scene, std::string& error) {
+  if (std::string why = whyNotAFileToRead(path); !why.empty()) {
+    error = path + ": cannot read the scene file: " + why;
+    return false;
+  }
   std::ifstream file(path, std::ios::binary);
   if (!file) {
     error = path + ": cannot open the scene file";

@@ -415,9 +415,17 @@ bool writeHair(const std::string& path, const StrandFile& file, std::string& err
   return writeFileBytes(path, bytes, error);
 }
 
+std::string whyNotAFileToRead(const std::string& path) {
+  std::error_code ignored; // a path that is not there: opening it says so
+  std::filesystem::file_type type = std::filesystem::status(path, ignored).type();
+  if (type == std::filesystem::file_type::directory) return "is a directory";
+  if (type == std::filesystem::file_type::character) return "not a regular file (a character device)";
+  if (type == std::filesystem::file_type::block) return "not a regular file (a block device)";
+  return "";
+}
+
 bool readFileBytes(const std::string& path, std::vector<uint8_t>& bytes, std::string& error) {
-  std::error_code ignored;
-  if (std::filesystem::is_directory(path, ignored)) return fail(error, path, "cannot read: is a directory");
+  if (std::string why = whyNotAFileToRead(path); !why.empty()) return fail(error, path, "cannot read: " + why);
   std::unique_ptr<FILE, int (*)(FILE*)> file(std::fopen(path.c_str(), "rb"), &std::fclose);
   if (!file) return fail(error, path, std::string("cannot open: ") + std::strerror(errno));
   bytes.clear();

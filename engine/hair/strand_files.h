@@ -40,6 +40,10 @@ bool writeHair(const std::string& path, const StrandFile& file, std::string& err
 // Whole-file helpers shared by the asset loaders. Reading names the path and the OS's reason;
 // writing goes through a temporary file renamed into place, so a failure leaves nothing behind.
 bool readFileBytes(const std::string& path, std::vector<uint8_t>& bytes, std::string& error);
+// Why `path` is no file to read whole ("" when it may be): a folder, or a character or block
+// device, which reads as nothing or without end (/dev/zero had been read until memory ran out). A
+// FIFO is read.
+std::string whyNotAFileToRead(const std::string& path);
 bool writeFileBytes(const std::string& path, const std::vector<uint8_t>& bytes, std::string& error);
 
 } // namespace hair
