@@ -173,6 +173,18 @@ CommandResult smallRender(const std::string& flags) {
   return result;
 }
 
+// A static scene (solver.simulate false, as sintel.json) runs no solver, so the solver's overrides
+// are refused, where they had been taken and changed nothing.
+TEST(Cli, SolverOverridesOfAStaticSceneAreRefused) {
+  std::string scene = freshFolder("static_scene") + "/static.json";
+  std::ofstream(scene) << R"({"solver": {"simulate": false}})";
+  for (std::string flag : {"--substeps 8", "--damping 0.5", "--gravity 0,-100,0", "--dt 0.5"})
+    expectUsageError("render --frames 1 --scene '" + scene + "' " + flag,
+                     "strands render: " + flag.substr(0, flag.find(' ')) +
+                         ": the scene is static (solver.simulate is false), so there is no simulation to set");
+  expectUsageError("plan --substeps 8 --scene '" + scene + "'", "strands plan: --substeps: the scene is static");
+}
+
 // The scene line gives the substeps the frame takes, with the guard's share.
 TEST(Cli, TheSceneLineSaysWhenTheGuardAddsSubsteps) {
   CommandResult result = smallRender("--dt 0.05");

@@ -161,6 +161,18 @@ const std::vector<Flag>& flags() {
   return table;
 }
 
+// Why the override `name` would change nothing in `scene` ("" when it would): the emitter's flags
+// where the strands come from a file, the solver's where the scene file makes the scene static.
+std::string pointlessOverride(const std::string& name, const hair::Scene& scene) {
+  bool emitterFlag = name == "--strands" || name == "--particles" || name == "--length";
+  if (emitterFlag && scene.strands.source == hair::StrandSource::File)
+    return "the scene's strands come from a file (strands.source is \"file\"), so there is nothing to grow";
+  bool solverFlag = name == "--dt" || name == "--substeps" || name == "--damping" || name == "--gravity";
+  if (solverFlag && !scene.solver.simulate)
+    return "the scene is static (solver.simulate is false), so there is no simulation to set";
+  return "";
+}
+
 bool takes(const Flag& flag, const std::string& command) {
   std::stringstream stream(flag.commands);
   for (std::string name; stream >> name;)
@@ -260,9 +272,7 @@ Parse parseOptions(int argc, char** argv, Options& options, std::string& message
     }
   for (const auto& [flag, value] : given) {
     std::string name = flag->name, error = flag->apply(options, value);
-    bool emitterFlag = name == "--strands" || name == "--particles" || name == "--length";
-    if (error.empty() && emitterFlag && options.scene.strands.source == hair::StrandSource::File)
-      error = "the scene's strands come from a file (strands.source is \"file\"), so there is nothing to grow";
+    if (error.empty()) error = pointlessOverride(name, options.scene);
     if (!error.empty()) {
       message = prefix + name + ": " + error;
       return Parse::Error;
