@@ -185,6 +185,16 @@ TEST(Cli, SolverOverridesOfAStaticSceneAreRefused) {
   expectUsageError("plan --substeps 8 --scene '" + scene + "'", "strands plan: --substeps: the scene is static");
 }
 
+// The scene line of a static scene says so, where it had given the substeps of a solver never run.
+TEST(Cli, TheSceneLineSaysWhenTheSceneIsStatic) {
+  std::string scene = freshFolder("static_scene_line") + "/static.json";
+  std::ofstream(scene) << R"({"solver": {"simulate": false}})";
+  CommandResult result = smallRender("--scene '" + scene + "'");
+  EXPECT_NE(result.output.find("scene: 10 strands, 160 particles, static (no simulation pass), 64x64"),
+            std::string::npos)
+      << result.output;
+}
+
 // The scene line gives the substeps the frame takes, with the guard's share.
 TEST(Cli, TheSceneLineSaysWhenTheGuardAddsSubsteps) {
   CommandResult result = smallRender("--dt 0.05");

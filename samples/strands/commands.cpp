@@ -64,16 +64,26 @@ uint32_t dispatchesPerFrame(const App& app) {
   return (hair::effectiveSubsteps(app.scene.solver) + perDispatch - 1) / perDispatch;
 }
 
+// The substeps a frame takes, with the guard's share; a static scene has none to print (it had
+// printed the solver's, which it never runs).
+std::string steppingText(const App& app) {
+  if (!app.plan.simulate) return "static (no simulation pass)";
+  const hair::Solver& solver = app.scene.solver;
+  uint32_t substeps = hair::effectiveSubsteps(solver);
+  char text[64];
+  std::snprintf(text, sizeof(text), "%u substeps of %.3f ms", substeps, 1e3 * solver.frameSeconds / substeps);
+  std::string stepping = text;
+  if (substeps != solver.substeps)
+    stepping += " (raised from " + std::to_string(solver.substeps) + " by solver.max_substep)";
+  // On a device that caps an invocation's loop passes, a frame may take several dispatches.
+  if (dispatchesPerFrame(app) > 1)
+    stepping += " in " + std::to_string(dispatchesPerFrame(app)) + " dispatches of up to " +
+                std::to_string(app.simulation.substepsPerDispatch) + " (the device's loop limit)";
+  return stepping;
+}
+
 void printSceneLine(const App& app) {
   const hair::Scene& scene = app.scene;
-  uint32_t substeps = hair::effectiveSubsteps(scene.solver);
-  std::string raised = substeps != scene.solver.substeps
-                           ? " (raised from " + std::to_string(scene.solver.substeps) + " by solver.max_substep)"
-                           : "";
-  // On a device that caps an invocation's loop passes, a frame may take several dispatches.
-  if (app.plan.simulate && dispatchesPerFrame(app) > 1)
-    raised += " in " + std::to_string(dispatchesPerFrame(app)) + " dispatches of up to " +
-              std::to_string(app.simulation.substepsPerDispatch) + " (the device's loop limit)";
   // The device's highest sample count up to the one asked for: say so when it is fewer.
   unsigned samples = unsigned(app.renderer.target.samples);
   std::string lowered;
@@ -86,9 +96,8 @@ void printSceneLine(const App& app) {
       lowered += (i == 0 ? "" : i + 1 == offered.size() ? " and " : ", ") + offered[i];
     lowered += ")";
   }
-  std::printf("scene: %u strands, %u particles, %u substeps of %.3f ms%s, %ux%u, %ux MSAA%s\n",
-              app.assets.strands.strandCount(), app.assets.strands.particleCount(), substeps,
-              1e3 * scene.solver.frameSeconds / substeps, raised.c_str(), scene.width, scene.height, samples,
+  std::printf("scene: %u strands, %u particles, %s, %ux%u, %ux MSAA%s\n", app.assets.strands.strandCount(),
+              app.assets.strands.particleCount(), steppingText(app).c_str(), scene.width, scene.height, samples,
               lowered.c_str());
 }
 
