@@ -14,7 +14,7 @@ namespace vk {
 
 bool writePng(const std::string& path, const Rgba8Image& image, std::string& error) {
   std::string target = writeTarget(path);
-  std::string temporary = target + ".partial-" + std::to_string(getpid());
+  std::string temporary = temporaryFor(target);
   int ok = stbi_write_png(temporary.c_str(), int(image.width), int(image.height), 4, image.texels.data(),
                           int(image.width * 4));
   if (!ok) {
@@ -40,6 +40,10 @@ std::string writeTarget(const std::string& path) {
     target = next.is_absolute() ? next : target.parent_path() / next;
   }
   return target.string();
+}
+
+std::string temporaryFor(const std::string& target) {
+  return target + ".partial-" + std::to_string(getpid());
 }
 
 bool readPng(const std::string& path, Rgba8Image& image, std::string& error) {

@@ -21,6 +21,9 @@ bool writePng(const std::string& path, const Rgba8Image& image, std::string& err
 // (which need not exist yet). The temporary file goes beside it and is renamed over it, so a link
 // stays a link and its target gets the new content, as a plain write through the link would.
 std::string writeTarget(const std::string& path);
+// The temporary file renamed over `target`: beside it, so the rename stays on one file system.
+std::string temporaryFor(const std::string& target);
+
 bool readPng(const std::string& path, Rgba8Image& image, std::string& error);
 
 // Copies an RGBA8 image in TRANSFER_SRC_OPTIMAL layout to the host, and waits.

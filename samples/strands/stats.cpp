@@ -26,7 +26,7 @@ double quantile(std::vector<double> samples, double q) {
 
 bool writeFileAtomic(const std::string& path, const std::string& content, std::string& error) {
   std::string target = vk::writeTarget(path);
-  std::string temporary = target + ".partial-" + std::to_string(getpid());
+  std::string temporary = vk::temporaryFor(target);
   std::FILE* file = std::fopen(temporary.c_str(), "wb");
   bool ok = file && std::fwrite(content.data(), 1, content.size(), file) == content.size();
   if (file) ok = std::fclose(file) == 0 && ok;
@@ -55,7 +55,7 @@ std::string whyUnwritable(const std::string& path) {
   // The write's own temporary file, made and removed: access(W_OK) goes by the permission bits,
   // which root passes, so it allowed folders such as /sys and /proc that take no new file, and the
   // write failed after the frames.
-  std::string probe = target + ".partial-" + std::to_string(getpid());
+  std::string probe = vk::temporaryFor(target);
   int file = open(probe.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0666);
   if (file < 0) return path + ": cannot write (" + std::strerror(errno) + ")";
   close(file);
