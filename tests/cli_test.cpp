@@ -62,6 +62,10 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
                    "(max_substep 0.00833333 s, shortened for gravity of 10000 m/s^2) needs 1916 substeps, more than "
                    "the limit of 1000 (solver.max_substep)");
   expectUsageError("render --dt nan", "strands render: --dt: must be a finite number (got 'nan')");
+  // A positive value must reach the GPU's float as one, as in a scene file.
+  expectUsageError("plan --length 1e-46",
+                   "strands plan: --length: '1e-46' is too small for the GPU's 32-bit float (smallest normal 1.2e-38)");
+  expectUsageError("plan --length 1e-999", "strands plan: --length: is out of a 64-bit float's range (got '1e-999')");
   expectUsageError("render --gravity 0,inf,0",
                    "strands render: --gravity: component 2 must be a finite number (got 'inf')");
   expectUsageError("render --gravity 1,2", "strands render: --gravity: must be three numbers x,y,z (got '1,2')");

@@ -16,6 +16,20 @@
 #include <sstream>
 
 namespace hair {
+
+std::string positiveFloatError(double number, const std::string& given) {
+  float single = float(number);
+  std::ostringstream message;
+  message << std::setprecision(2);
+  if (std::isinf(single))
+    message << given << " is too large for the GPU's 32-bit float (largest " << std::numeric_limits<float>::max()
+            << ")";
+  else if (!std::isnormal(single))
+    message << given << " is too small for the GPU's 32-bit float (smallest normal "
+            << std::numeric_limits<float>::min() << ")";
+  return message.str();
+}
+
 namespace {
 
 using nlohmann::json;
@@ -61,22 +75,6 @@ std::string shortText(const json& value) {
   std::string text;
   appendShort(value, text);
   return text.size() > kShortText ? text.substr(0, kShortText - 3) + "..." : text;
-}
-
-// Why a positive value would not reach the GPU as one, or "": the GPU reads it as a 32-bit float,
-// where a value that passed "greater than 0" here can round to 0, or to a denormal (which GPUs may
-// flush to 0), and one past float's range is infinite.
-std::string positiveFloatError(double number, const std::string& given) {
-  float single = float(number);
-  std::ostringstream message;
-  message << std::setprecision(2);
-  if (std::isinf(single))
-    message << given << " is too large for the GPU's 32-bit float (largest " << std::numeric_limits<float>::max()
-            << ")";
-  else if (!std::isnormal(single))
-    message << given << " is too small for the GPU's 32-bit float (smallest normal "
-            << std::numeric_limits<float>::min() << ")";
-  return message.str();
 }
 
 class Reader {

@@ -19,6 +19,11 @@ bool loadScene(const std::string& path, Scene& scene, std::string& error);
 // Parses scene JSON text; `name` is used in messages, `directory` for relative asset paths.
 bool parseScene(const std::string& text, const std::string& name, const std::string& directory, Scene& scene,
                 std::string& error);
+// Why a positive value (`given`, as the user wrote it) would not reach the GPU as one, or "": the
+// GPU reads it as a 32-bit float, where a value greater than 0 can round to 0, or to a denormal
+// (which GPUs may flush to 0), and one past float's range is infinite. Scene files and the command
+// line's overrides both ask.
+std::string positiveFloatError(double number, const std::string& given);
 // Every field of `scene`, in the file format (what a scene file would say to produce it).
 nlohmann::json sceneToJson(const Scene& scene);
 // "auto", "geometry", "vertex" and "compute" in Expansion's order, as scene files and --expansion

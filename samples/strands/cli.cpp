@@ -45,13 +45,17 @@ std::string parseCount(const std::string& value, uint64_t low, uint64_t high, ui
 std::string parseNumber(const std::string& value, double low, double high, bool lowOpen, double& out) {
   double parsed = 0;
   auto [end, error] = std::from_chars(value.data(), value.data() + value.size(), parsed);
-  bool ok = !value.empty() && error == std::errc() && end == value.data() + value.size() && std::isfinite(parsed);
+  bool whole = !value.empty() && end == value.data() + value.size();
+  if (whole && error == std::errc::result_out_of_range) return "is out of a 64-bit float's range" + got(value);
+  bool ok = whole && error == std::errc() && std::isfinite(parsed);
   if (!ok) return "must be a finite number" + got(value);
   if (parsed < low || parsed > high || (lowOpen && parsed == low)) {
     std::ostringstream range;
     range << "must be " << (lowOpen ? "greater than " : "at least ") << low << " and at most " << high;
     return range.str() + got(value);
   }
+  if (lowOpen && low == 0.0)
+    if (std::string error = hair::positiveFloatError(parsed, "'" + value + "'"); !error.empty()) return error;
   out = parsed;
   return "";
 }
