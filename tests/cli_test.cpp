@@ -163,7 +163,7 @@ TEST(Cli, ASplitFrameIsReported) {
   }
   EXPECT_EQ(json["substeps_per_dispatch"], 12);
   EXPECT_EQ(json["dispatches_per_frame"], 2);
-  EXPECT_NE(result.output.find("14 substeps of 1.190 ms in 2 dispatches of up to 12 (the device's loop limit)"),
+  EXPECT_NE(result.output.find("14 substeps of 1.19 ms in 2 dispatches of up to 12 (the device's loop limit)"),
             std::string::npos)
       << result.output;
 }

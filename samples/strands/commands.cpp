@@ -71,7 +71,7 @@ std::string steppingText(const App& app) {
   const hair::Solver& solver = app.scene.solver;
   uint32_t substeps = hair::effectiveSubsteps(solver);
   char text[64];
-  std::snprintf(text, sizeof(text), "%u substeps of %.3f ms", substeps, 1e3 * solver.frameSeconds / substeps);
+  std::snprintf(text, sizeof(text), "%u substeps of %.4g ms", substeps, 1e3 * solver.frameSeconds / substeps);
   std::string stepping = text;
   if (substeps != solver.substeps)
     stepping += " (raised from " + std::to_string(solver.substeps) + " by solver.max_substep)";
