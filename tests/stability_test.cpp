@@ -63,6 +63,20 @@ double deepestPenetration(const std::vector<glm::vec4>& positions, const std::ve
   return deepest;
 }
 
+// Steps the first `frames` frames on the GPU and returns the deepest free particle in any collider
+// after any of them.
+double deepestOverFrames(const vk::Context& context, const hair::Simulation& simulation, const hair::Scene& scene,
+                         uint64_t frames) {
+  double deepest = 0.0;
+  for (uint64_t frame = 0; frame < frames; ++frame) {
+    std::vector<hair::StepInput> steps = hair::frameSteps(scene, frame);
+    stepOnGpu(context, simulation, steps);
+    glm::dmat4 head = glm::dmat4(steps.back().headTransform);
+    deepest = std::max(deepest, deepestPenetration(downloadVec4(context, simulation.positions), scene.colliders, head));
+  }
+  return deepest;
+}
+
 // A whole run, frame by frame: the worst stretch of any frame, non-finite values, the fastest
 // realized frame-to-frame speed and the final state.
 struct RunResult {
@@ -221,13 +235,7 @@ TEST_F(Stability, DftlFoldsNoStrandOnTheHeadAndShouldersAndLeavesNoneInside) {
   addShoulders(scene);
   hair::StrandSet set = capSet(scene, scene.strands.count);
   hair::Simulation simulation = simulationFor(context, scene, set);
-  double deepest = 0.0;
-  for (uint64_t frame = 0; frame < 40; ++frame) {
-    std::vector<hair::StepInput> steps = hair::frameSteps(scene, frame);
-    stepOnGpu(context, simulation, steps);
-    glm::dmat4 head = glm::dmat4(steps.back().headTransform);
-    deepest = std::max(deepest, deepestPenetration(downloadVec4(context, simulation.positions), scene.colliders, head));
-  }
+  double deepest = deepestOverFrames(context, simulation, scene, 40);
   stepFrames(context, simulation, scene, 40, 110);
   std::vector<glm::dvec3> positions = toDouble(downloadVec4(context, simulation.positions));
   hair::destroySimulation(context, simulation);
@@ -249,13 +257,7 @@ TEST_F(Stability, DftlLeavesNoParticleInThePitBetweenThreeSpheres) {
   addSpherePit(scene);
   hair::StrandSet set = capSet(scene, 2000);
   hair::Simulation simulation = simulationFor(context, scene, set);
-  double deepest = 0.0;
-  for (uint64_t frame = 0; frame < 60; ++frame) {
-    std::vector<hair::StepInput> steps = hair::frameSteps(scene, frame);
-    stepOnGpu(context, simulation, steps);
-    glm::dmat4 head = glm::dmat4(steps.back().headTransform);
-    deepest = std::max(deepest, deepestPenetration(downloadVec4(context, simulation.positions), scene.colliders, head));
-  }
+  double deepest = deepestOverFrames(context, simulation, scene, 60);
   hair::destroySimulation(context, simulation);
   std::printf("three overlapping spheres, 60 frames: deepest in a sphere %.3g m\n", deepest);
   EXPECT_LT(deepest, 1e-6);
