@@ -415,13 +415,26 @@ bool writeHair(const std::string& path, const StrandFile& file, std::string& err
   return writeFileBytes(path, bytes, error);
 }
 
+const char* specialFileKind(std::filesystem::file_type type) {
+  switch (type) {
+  case std::filesystem::file_type::none:
+  case std::filesystem::file_type::not_found:
+  case std::filesystem::file_type::regular:
+  case std::filesystem::file_type::directory: return nullptr;
+  case std::filesystem::file_type::character: return "a character device";
+  case std::filesystem::file_type::block: return "a block device";
+  case std::filesystem::file_type::fifo: return "a FIFO";
+  case std::filesystem::file_type::socket: return "a socket";
+  default: return "a special file";
+  }
+}
+
 std::string whyNotAFileToRead(const std::string& path) {
   std::error_code ignored; // a path that is not there: opening it says so
   std::filesystem::file_type type = std::filesystem::status(path, ignored).type();
   if (type == std::filesystem::file_type::directory) return "is a directory";
-  if (type == std::filesystem::file_type::character) return "not a regular file (a character device)";
-  if (type == std::filesystem::file_type::block) return "not a regular file (a block device)";
-  return "";
+  bool device = type == std::filesystem::file_type::character || type == std::filesystem::file_type::block;
+  return device ? std::string("not a regular file (") + specialFileKind(type) + ")" : ""; // a FIFO is read
 }
 
 bool readFileBytes(const std::string& path, std::vector<uint8_t>& bytes, std::string& error) {

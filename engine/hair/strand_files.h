@@ -8,6 +8,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 #include <vector>
 
@@ -40,6 +41,9 @@ bool writeHair(const std::string& path, const StrandFile& file, std::string& err
 // Whole-file helpers shared by the asset loaders. Reading names the path and the OS's reason;
 // writing goes through a temporary file renamed into place, so a failure leaves nothing behind.
 bool readFileBytes(const std::string& path, std::vector<uint8_t>& bytes, std::string& error);
+// What a file that is neither a regular file nor a folder is ("a character device", "a FIFO", ...),
+// for the errors that refuse to read or replace one; nullptr for a regular file, a folder or none.
+const char* specialFileKind(std::filesystem::file_type type);
 // Why `path` is no file to read whole ("" when it may be): a folder, or a character or block
 // device, which reads as nothing or without end (/dev/zero had been read until memory ran out). A
 // FIFO is read.

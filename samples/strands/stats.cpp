@@ -1,6 +1,7 @@
 // Quantiles and atomic writes.
 #include "stats.h"
 
+#include "hair/strand_files.h"
 #include "vk/image_file.h"
 
 #include <algorithm>
@@ -9,7 +10,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fcntl.h>
-#include <sys/stat.h>
+#include <filesystem>
 #include <unistd.h>
 
 namespace app {
@@ -42,16 +43,11 @@ std::string whyUnwritable(const std::string& path) {
   std::string target = vk::writeTarget(path);
   // The rename would replace whatever is there: a device, a FIFO or a socket (as root, /dev/null
   // itself) must be refused, not swapped for a regular file.
-  struct stat info;
-  if (stat(target.c_str(), &info) == 0 && !S_ISREG(info.st_mode)) {
-    if (S_ISDIR(info.st_mode)) return path + ": cannot write (" + std::strerror(EISDIR) + ")";
-    const char* kind = S_ISCHR(info.st_mode)    ? "a character device"
-                       : S_ISBLK(info.st_mode)  ? "a block device"
-                       : S_ISFIFO(info.st_mode) ? "a FIFO"
-                       : S_ISSOCK(info.st_mode) ? "a socket"
-                                                : "a special file";
+  std::error_code ignored; // a path that is not there yet is written
+  std::filesystem::file_type type = std::filesystem::status(target, ignored).type();
+  if (type == std::filesystem::file_type::directory) return path + ": cannot write (" + std::strerror(EISDIR) + ")";
+  if (const char* kind = hair::specialFileKind(type))
     return path + ": not a regular file (" + kind + "), so it is not replaced";
-  }
   // The write's own temporary file, made and removed: access(W_OK) goes by the permission bits,
   // which root passes, so it allowed folders such as /sys and /proc that take no new file, and the
   // write failed after the frames.
