@@ -10,6 +10,7 @@
 namespace gpu {
 using vec2 = glm::vec2;
 using vec4 = glm::vec4;
+using uvec4 = glm::uvec4;
 using mat4 = glm::mat4;
 using uint = uint32_t;
 #define SHARED_CONST static constexpr uint32_t
@@ -177,6 +178,7 @@ struct DrawParams {
   uint height;
   uint segmentCount;
   uint walkBudget; // compute rasterizer: loop passes an invocation's walks may take (0: no limit)
+  uvec4 headArea;  // compute rasterizer: the pixels x0, y0 to x1, y1 (exclusive) the head pass rendered
 };
 
 // Push constants of the head draw (a procedural sphere; the scale is in the model matrix).

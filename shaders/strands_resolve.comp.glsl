@@ -34,16 +34,23 @@ layout(push_constant) uniform Push { DrawParams draw; };
 #define LOOP_PROBE_BINDING kBindingRasterLoopProbe
 #include "loop_probe.glsl"
 
+// The head pass renders only DrawParams::headArea (renderer.cpp headArea); outside it the resolved
+// image holds the background, to which it was cleared, and the head's depth is the far plane.
+bool inHeadArea(ivec2 pixel) {
+  return all(greaterThanEqual(uvec2(pixel), draw.headArea.xy)) && all(lessThan(uvec2(pixel), draw.headArea.zw));
+}
+
 vec3 headSample(ivec2 pixel, int s) {
 #ifdef SINGLE_SAMPLE
   return imageLoad(resolved, pixel).rgb;
 #else
-  return texelFetch(headColor, pixel, s).rgb;
+  return inHeadArea(pixel) ? texelFetch(headColor, pixel, s).rgb : imageLoad(resolved, pixel).rgb;
 #endif
 }
 
 float headSampleDepth(ivec2 pixel, int s) {
-  return texelFetch(headDepth, pixel, s).r; // the single-sample texelFetch's third argument is the level, 0
+  // The single-sample texelFetch's third argument is the level, 0.
+  return inHeadArea(pixel) ? texelFetch(headDepth, pixel, s).r : 1.0;
 }
 
 // The segment's colour at the pixel centre, clamped and quantized as an RGBA8 sample.

@@ -309,6 +309,50 @@ TEST(Render, WithoutALoopCapTheComputeRasterizerHasNoChunkPass) {
 
 // A camera straight above or below its target looks along the up axis: the view must still be a
 // rotation, with the target at the centre and the world's x and z along the screen's axes.
+// With the compute rasterizer at 4x the head pass renders only the head's projected box, and the
+// resolve takes the background outside it (the comparisons above hold the image to the geometry
+// shader's). The box must hold every point of the head, should be a small part of the target, and
+// must be the whole target where a corner of the head's box is behind the eye, and for the
+// geometry shader, which draws the strands in that pass.
+TEST(Render, TheHeadPassRendersOnlyTheHeadsBox) {
+  hair::Scene scene = hair::defaultScene();
+  scene.expansion = hair::Expansion::Compute;
+  app::App app;
+  ASSERT_TRUE(startValidated(app, scene));
+  glm::dmat4 head = hair::simulationTransform(scene, 0.0);
+  hair::View view = app::sceneView(app, scene.camera);
+  VkRect2D area = hair::headArea(app.renderer, view, head);
+  // Points over the head's sphere, a Fibonacci spiral: each pixel they land on lies in the box
+  // (measured: 401x385 pixels at 1280x720, 16.8% of the target, the projection of the sphere's cube).
+  int outside = 0;
+  for (int i = 0; i < 4000; ++i) {
+    double z = 1.0 - (i + 0.5) / 2000.0, ring = std::sqrt(std::max(0.0, 1.0 - z * z)), azimuth = 2.39996323 * i;
+    glm::dvec3 surface = scene.head.radiusMeters * glm::dvec3(ring * std::cos(azimuth), ring * std::sin(azimuth), z);
+    glm::dvec4 clip = glm::dmat4(view.viewProjection) * head * glm::dvec4(surface, 1.0);
+    glm::dvec2 pixel = (glm::dvec2(clip) / clip.w * 0.5 + 0.5) * glm::dvec2(scene.width, scene.height);
+    outside += pixel.x < area.offset.x || pixel.y < area.offset.y || pixel.x >= area.offset.x + area.extent.width ||
+               pixel.y >= area.offset.y + area.extent.height;
+  }
+  EXPECT_EQ(outside, 0) << "of 4000 points of the head";
+  double share = double(area.extent.width) * area.extent.height / (double(scene.width) * scene.height);
+  EXPECT_LT(share, 0.2) << "the head's box, " << area.extent.width << "x" << area.extent.height;
+  EXPECT_GT(share, 0.02);
+  hair::Camera inside = scene.camera; // in the head, looking out
+  inside.eye = {0.02, -0.09, 0.0};
+  inside.target = {0.5, -0.09, 0.0};
+  VkRect2D whole = hair::headArea(app.renderer, app::sceneView(app, inside), head);
+  EXPECT_EQ(whole.extent.width, scene.width);
+  EXPECT_EQ(whole.extent.height, scene.height);
+  app::destroyApp(app);
+  scene.expansion = hair::Expansion::Geometry;
+  ASSERT_TRUE(startValidated(app, scene));
+  whole = hair::headArea(app.renderer, app::sceneView(app, scene.camera), head);
+  EXPECT_EQ(whole.extent.width, scene.width);
+  EXPECT_EQ(whole.extent.height, scene.height);
+  app::destroyApp(app);
+  EXPECT_EQ(vk::validationMessageCount(), 0u);
+}
+
 TEST(Render, ACameraLookingStraightDownOrUpHasAView) {
   for (double height : {1.0, -1.0}) {
     hair::Camera camera = hair::defaultScene().camera;

@@ -39,9 +39,10 @@ RenderTarget createTarget(const vk::Context& context, uint32_t width, uint32_t h
   target.samples = VkSampleCountFlagBits(samples);
   target.computeResolve = computeResolve;
   VkImageUsageFlags read = computeResolve ? VK_IMAGE_USAGE_SAMPLED_BIT : 0;
-  target.resolved = vk::createImage(context, width, height, kColorFormat,
-                                    VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT |
-                                        (computeResolve ? VkImageUsageFlags(VK_IMAGE_USAGE_STORAGE_BIT) : 0));
+  target.resolved = vk::createImage(
+      context, width, height, kColorFormat,
+      VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT |
+          (computeResolve ? VkImageUsageFlags(VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT) : 0));
   if (target.samples != VK_SAMPLE_COUNT_1_BIT)
     target.color =
         vk::createImage(context, width, height, kColorFormat,
@@ -186,6 +187,16 @@ StrandRenderer createRenderer(const vk::Context& context, const FramePlan& plan,
   gpu::Material material = materialBlock(scene);
   renderer.material = uploadPlanned(context, plan, "material", VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, &material);
   renderer.meshIndexCount = plan.headIndexCount;
+  if (plan.head == HeadShape::Sphere) {
+    renderer.headLow = glm::dvec3(-scene.head.radiusMeters);
+    renderer.headHigh = glm::dvec3(scene.head.radiusMeters);
+  } else if (plan.head == HeadShape::Mesh && !headMesh.positions.empty()) {
+    renderer.headLow = renderer.headHigh = glm::dvec3(headMesh.positions.front());
+    for (const glm::vec3& position : headMesh.positions) {
+      renderer.headLow = glm::min(renderer.headLow, glm::dvec3(position));
+      renderer.headHigh = glm::max(renderer.headHigh, glm::dvec3(position));
+    }
+  }
   renderer.meshPositions = uploadPlanned(context, plan, "mesh_positions", storage, asVec4(headMesh.positions).data());
   renderer.meshNormals = uploadPlanned(context, plan, "mesh_normals", storage, asVec4(headMesh.normals).data());
   renderer.meshIndices =
@@ -270,12 +281,33 @@ glm::mat4 viewProjection(const Camera& camera, uint32_t width, uint32_t height) 
 
 namespace {
 
-void beginTarget(VkCommandBuffer cmd, const RenderTarget& target) {
+const VkClearColorValue kBackground = {{0.16f, 0.17f, 0.19f, 1.0f}};
+
+bool wholeTarget(const RenderTarget& target, const VkRect2D& area) {
+  return area.offset.x == 0 && area.offset.y == 0 && area.extent.width == target.resolved.extent.width &&
+         area.extent.height == target.resolved.extent.height;
+}
+
+// Begins the head's pass over `area`; where that is less than the whole target, the resolved
+// image is first cleared to the background, which the pass's resolve then overwrites in `area`.
+void beginTarget(VkCommandBuffer cmd, const RenderTarget& target, const VkRect2D& area) {
   const VkImageLayout attachment = VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL;
   // Last frame's copy or blit read the resolved image; this frame overwrites it.
-  vk::imageBarrier(cmd, target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED, attachment,
-                   VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_NONE,
-                   VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+  if (wholeTarget(target, area)) {
+    vk::imageBarrier(cmd, target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED, attachment,
+                     VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_NONE,
+                     VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+  } else {
+    const VkImageLayout cleared = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+    vk::imageBarrier(cmd, target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED, cleared,
+                     VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_CLEAR_BIT,
+                     VK_ACCESS_2_TRANSFER_WRITE_BIT);
+    VkImageSubresourceRange range = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+    vkCmdClearColorImage(cmd, target.resolved.image, cleared, &kBackground, 1, &range);
+    vk::imageBarrier(cmd, target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT, cleared, attachment,
+                     VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
+                     VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+  }
   // Last frame's resolve (the render pass's, or the compute resolve) read the samples.
   VkPipelineStageFlags2 resolveStage = target.computeResolve ? VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT : 0;
   if (target.color.image)
@@ -297,7 +329,7 @@ void beginTarget(VkCommandBuffer cmd, const RenderTarget& target) {
   color.loadOp = VK_ATTACHMENT_LOAD_OP_CLEAR;
   color.storeOp =
       target.color.image && !target.computeResolve ? VK_ATTACHMENT_STORE_OP_DONT_CARE : VK_ATTACHMENT_STORE_OP_STORE;
-  color.clearValue.color = {{0.16f, 0.17f, 0.19f, 1.0f}};
+  color.clearValue.color = kBackground;
   if (target.color.image) {
     color.resolveMode = VK_RESOLVE_MODE_AVERAGE_BIT;
     color.resolveImageView = target.resolved.view;
@@ -311,7 +343,7 @@ void beginTarget(VkCommandBuffer cmd, const RenderTarget& target) {
   depth.clearValue.depthStencil = {1.0f, 0};
 
   VkRenderingInfo info = {VK_STRUCTURE_TYPE_RENDERING_INFO};
-  info.renderArea = {{0, 0}, target.resolved.extent};
+  info.renderArea = area;
   info.layerCount = 1;
   info.colorAttachmentCount = 1;
   info.pColorAttachments = &color;
@@ -319,12 +351,36 @@ void beginTarget(VkCommandBuffer cmd, const RenderTarget& target) {
   vkCmdBeginRendering(cmd, &info);
   VkExtent2D extent = target.resolved.extent;
   VkViewport viewport = {0.0f, 0.0f, float(extent.width), float(extent.height), 0.0f, 1.0f};
-  VkRect2D scissor = {{0, 0}, extent};
+  VkRect2D scissor = area;
   vkCmdSetViewport(cmd, 0, 1, &viewport);
   vkCmdSetScissor(cmd, 0, 1, &scissor);
 }
 
 } // namespace
+
+VkRect2D headArea(const StrandRenderer& renderer, const View& view, const glm::dmat4& headToWorld) {
+  const RenderTarget& target = renderer.target;
+  VkRect2D whole = {{0, 0}, target.resolved.extent}, corner = {{0, 0}, {1, 1}};
+  if (!target.computeResolve || !target.color.image) return whole;
+  if (renderer.head == HeadShape::None) return corner;
+  glm::dmat4 toClip = glm::dmat4(view.viewProjection) * headToWorld;
+  glm::dvec2 size(target.resolved.extent.width, target.resolved.extent.height);
+  glm::dvec2 low(size), high(0.0);
+  for (int i = 0; i < 8; ++i) {
+    glm::dvec3 box((i & 1) ? renderer.headHigh.x : renderer.headLow.x,
+                   (i & 2) ? renderer.headHigh.y : renderer.headLow.y,
+                   (i & 4) ? renderer.headHigh.z : renderer.headLow.z);
+    glm::dvec4 clip = toClip * glm::dvec4(box, 1.0);
+    if (!(clip.w > 1e-9)) return whole;
+    glm::dvec2 pixel = (glm::dvec2(clip) / clip.w * 0.5 + 0.5) * size;
+    low = glm::min(low, pixel);
+    high = glm::max(high, pixel);
+  }
+  glm::dvec2 from = glm::clamp(glm::floor(low) - 1.0, glm::dvec2(0.0), size);
+  glm::dvec2 to = glm::clamp(glm::ceil(high) + 1.0, glm::dvec2(0.0), size);
+  if (!(to.x > from.x && to.y > from.y)) return corner;
+  return {{int32_t(from.x), int32_t(from.y)}, {uint32_t(to.x - from.x), uint32_t(to.y - from.y)}};
+}
 
 namespace {
 
@@ -521,8 +577,11 @@ void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const Stran
 void recordRender(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
                   const Simulation& simulation, const Scene& scene, const View& view, const glm::dmat4& headToWorld) {
   gpu::DrawParams draw = drawParams(renderer, scene, view);
+  VkRect2D area = headArea(renderer, view, headToWorld);
+  draw.headArea =
+      glm::uvec4(area.offset.x, area.offset.y, area.offset.x + area.extent.width, area.offset.y + area.extent.height);
   if (renderer.rasterPipeline) rasterizeStrands(cmd, context, renderer, draw);
-  beginTarget(cmd, renderer.target);
+  beginTarget(cmd, renderer.target, area);
   pushDescriptors(cmd, context, renderer, simulation);
   VkShaderStageFlags stages = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_GEOMETRY_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
   if (renderer.headPipeline) drawHead(cmd, renderer, scene, view, headToWorld, stages);

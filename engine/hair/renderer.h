@@ -50,6 +50,7 @@ struct StrandRenderer {
   vk::Buffer meshIndices;
   uint32_t meshIndexCount = 0;
   HeadShape head = HeadShape::None;
+  glm::dvec3 headLow{0.0}, headHigh{0.0}; // the head's box in head space (the sphere's radius applied)
   vk::Buffer indices;
   vk::Buffer attributes;
   vk::Buffer material;
@@ -74,6 +75,13 @@ struct View {
   glm::dvec3 eye;
   glm::mat4 viewProjection;
 };
+
+// The pixels the head pass renders. With the compute rasterizer at more than one sample only the
+// head's own samples are read back, so the pass renders the head's box projected, a pixel wider each
+// way (a 1x1 corner where no head shows; the whole target where a corner of the box is not in front
+// of the eye), and the resolve takes the background elsewhere: clearing and resolving every sample
+// of the target was about a third of a one-strand frame on lavapipe. Otherwise the whole target.
+VkRect2D headArea(const StrandRenderer& renderer, const View& view, const glm::dmat4& headToWorld);
 
 // Records one frame into the renderer's target. The head is drawn at `headToWorld`.
 void recordRender(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
