@@ -40,11 +40,13 @@ bool inHeadArea(ivec2 pixel) {
   return all(greaterThanEqual(uvec2(pixel), draw.headArea.xy)) && all(lessThan(uvec2(pixel), draw.headArea.zw));
 }
 
-vec3 headSample(ivec2 pixel, int s) {
+// The head's colour at sample s; `resolvedHead` is the resolved image's pixel before this pass
+// writes it (where the head pass drew into it itself, or outside its area, the head's colour).
+vec3 headSample(ivec2 pixel, int s, vec3 resolvedHead) {
 #ifdef SINGLE_SAMPLE
-  return imageLoad(resolved, pixel).rgb;
+  return resolvedHead;
 #else
-  return inHeadArea(pixel) ? texelFetch(headColor, pixel, s).rgb : imageLoad(resolved, pixel).rgb;
+  return inHeadArea(pixel) ? texelFetch(headColor, pixel, s).rgb : resolvedHead;
 #endif
 }
 
@@ -83,14 +85,14 @@ void resolveTile(uint tile) {
   // from with selects: lavapipe keeps an array indexed at run time in memory, one lane at a time.
   uint key[kSamples];
   uint strands = 0u; // the samples a strand shows
-  vec3 sum = vec3(0.0);
+  vec3 sum = vec3(0.0), resolvedHead = imageLoad(resolved, pixel).rgb;
   for (uint s = 0u; s < kSamples; ++s) {
     // All ones (no strand) has a NaN depth, which fails the test.
     uvec2 texel = texelFetch(visibility, int(keyIndex(uvec2(pixel), s, kSamples))).xy;
     bool strand = uintBitsToFloat(texel.y) < headSampleDepth(pixel, int(s));
     key[s] = strand ? texel.x : 0xFFFFFFFFu;
     strands |= strand ? 1u << s : 0u;
-    if (!strand) sum += headSample(pixel, int(s));
+    if (!strand) sum += headSample(pixel, int(s), resolvedHead);
   }
   if (strands == 0u) return;
   // Each distinct segment is shaded once and weighted by the samples that show it. Lavapipe runs
