@@ -454,9 +454,7 @@ template <typename T> void appendRaw(std::vector<uint8_t>& bytes, const std::vec
 // (when given) and uint32 indices back to back.
 nlohmann::json meshDocument(const Mesh& mesh, size_t bufferBytes) {
   using nlohmann::json;
-  glm::vec3 low(std::numeric_limits<float>::max()), high(-std::numeric_limits<float>::max());
-  for (glm::vec3 p : mesh.positions)
-    low = glm::min(low, p), high = glm::max(high, p);
+  auto [low, high] = meshBounds(mesh);
   json views = json::array(), accessors = json::array(), attributes = json::object();
   auto addAccessor = [&](size_t offset, size_t length, int target, int componentType, size_t count, const char* type) {
     views.push_back({{"buffer", 0}, {"byteOffset", offset}, {"byteLength", length}, {"target", target}});
@@ -523,6 +521,13 @@ bool loadGltf(const std::string& path, Mesh& out, std::string& error) {
   if (!readFileBytes(path, bytes, error)) return false;
   std::string baseDir = std::filesystem::path(path).parent_path().string();
   return parseGltf(bytes.data(), bytes.size(), path, baseDir.empty() ? "." : baseDir, out, error);
+}
+
+MeshBounds meshBounds(const Mesh& mesh) {
+  MeshBounds bounds = {glm::vec3(std::numeric_limits<float>::max()), glm::vec3(-std::numeric_limits<float>::max())};
+  for (glm::vec3 p : mesh.positions)
+    bounds.low = glm::min(bounds.low, p), bounds.high = glm::max(bounds.high, p);
+  return bounds;
 }
 
 bool writeGltf(const std::string& path, const Mesh& mesh, bool binary, std::string& error) {

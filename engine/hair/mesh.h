@@ -20,6 +20,13 @@ struct Mesh {
   std::vector<uint32_t> indices;  // triangle list
 };
 
+// The box of the mesh's positions: its least and greatest corner (an empty box, low above high,
+// when it has none).
+struct MeshBounds {
+  glm::vec3 low, high;
+};
+MeshBounds meshBounds(const Mesh& mesh);
+
 // The most vertices (and triangles) a loaded mesh may have after instancing; more is an error, so
 // a small file that instances a mesh many times cannot exhaust memory.
 constexpr uint64_t kMaxMeshVertices = uint64_t(1) << 26;

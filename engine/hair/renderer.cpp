@@ -191,11 +191,9 @@ StrandRenderer createRenderer(const vk::Context& context, const FramePlan& plan,
     renderer.headLow = glm::dvec3(-scene.head.radiusMeters);
     renderer.headHigh = glm::dvec3(scene.head.radiusMeters);
   } else if (plan.head == HeadShape::Mesh && !headMesh.positions.empty()) {
-    renderer.headLow = renderer.headHigh = glm::dvec3(headMesh.positions.front());
-    for (const glm::vec3& position : headMesh.positions) {
-      renderer.headLow = glm::min(renderer.headLow, glm::dvec3(position));
-      renderer.headHigh = glm::max(renderer.headHigh, glm::dvec3(position));
-    }
+    MeshBounds bounds = meshBounds(headMesh);
+    renderer.headLow = bounds.low;
+    renderer.headHigh = bounds.high;
   }
   renderer.meshPositions = uploadPlanned(context, plan, "mesh_positions", storage, asVec4(headMesh.positions).data());
   renderer.meshNormals = uploadPlanned(context, plan, "mesh_normals", storage, asVec4(headMesh.normals).data());
