@@ -28,6 +28,7 @@ endforeach()
 # Variants: the same source with a feature compiled in.
 strands_shader(${CMAKE_CURRENT_SOURCE_DIR}/simulate.comp.glsl simulate_colliders.comp -DCOLLIDERS=1)
 strands_shader(${CMAKE_CURRENT_SOURCE_DIR}/strands_resolve.comp.glsl strands_resolve_single.comp -DSINGLE_SAMPLE=1)
+strands_shader(${CMAKE_CURRENT_SOURCE_DIR}/strands_resolve.comp.glsl strands_resolve_headless.comp -DHEADLESS=1)
 strands_shader(${CMAKE_CURRENT_SOURCE_DIR}/strands_raster.comp.glsl strands_raster_chunks.comp -DCHUNK_PASS=1)
 
 add_custom_target(strands_shaders ALL DEPENDS ${spirv_outputs})

@@ -72,11 +72,16 @@ SHARED_CONST kResolveLocalSize = 8;
 // The screen's tiles of kResolveLocalSize pixels square, row-major: the raster pass marks every
 // tile a segment may touch, and the resolve runs on the marked tiles only (lavapipe runs a shader's
 // every instruction for pixels no strand covers too). Marks and header are cleared every frame.
+// The marked tiles that meet DrawParams::headArea are listed first, `nearHead` of them, and go to
+// the resolve; the rest, where the head's samples are all the background, to the headless resolve
+// (-DHEADLESS), which reads none of them.
 struct TilesHeader {
-  uint dispatch[3]; // VkDispatchIndirectCommand of the resolve: marked tiles (at most 65535), 1, 1
-  uint listed;      // marked tiles
+  uint dispatch[3];         // VkDispatchIndirectCommand of the resolve: its tiles (at most 65535), 1, 1
+  uint listed;              // marked tiles
+  uint headlessDispatch[3]; // that of the headless resolve
+  uint nearHead;            // marked tiles that meet the head's area
 };
-SHARED_CONST kTilesHeaderUints = 4;
+SHARED_CONST kTilesHeaderUints = 8;
 
 // Walks the raster pass defers where the device ends a shader invocation's loops after a number of
 // passes (DrawParams::walkBudget, lavapipe): a segment whose walk could run past its share is

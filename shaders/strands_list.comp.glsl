@@ -1,5 +1,6 @@
 // The compute rasterizer, between its passes, in one workgroup: the tiles the raster pass marked,
-// listed in order, and their count as the resolve's indirect dispatch.
+// listed in order, those that meet the head's area first (shared.h TilesHeader), and their counts
+// as the two resolves' indirect dispatches.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #include "shared.h"
@@ -10,31 +11,44 @@ layout(push_constant) uniform Push { DrawParams draw; };
 #define LOOP_PROBE_BINDING kBindingRasterLoopProbe
 #include "loop_probe.glsl"
 
-shared uint chunkStart[kListLocalSize];
+shared uint nearStart[kListLocalSize], otherStart[kListLocalSize], nearTotal;
 
 void main() {
   uint count = tileCount(), lane = gl_LocalInvocationIndex;
   uint chunk = (count + kListLocalSize - 1u) / kListLocalSize;
   uint first = min(lane * chunk, count), end = min(first + chunk, count);
-  uint marked = 0u;
-  for (uint t = first; t < end; ++t) marked += tiles.data[t];
-  chunkStart[lane] = marked;
+  uint near = 0u, other = 0u;
+  for (uint t = first; t < end; ++t) {
+    bool marked = tiles.data[t] != 0u, meets = tileMeetsHeadArea(t);
+    near += marked && meets ? 1u : 0u;
+    other += marked && !meets ? 1u : 0u;
+  }
+  nearStart[lane] = near;
+  otherStart[lane] = other;
   barrier();
   if (lane == 0u) { // 64 partial counts: a serial scan is the simplest, and costs nothing here
-    uint sum = 0u;
+    uint nearSum = 0u, otherSum = 0u;
     for (uint i = 0u; i < kListLocalSize; ++i) {
-      uint n = chunkStart[i];
-      chunkStart[i] = sum;
-      sum += n;
+      uint n = nearStart[i], o = otherStart[i];
+      nearStart[i] = nearSum;
+      otherStart[i] = otherSum;
+      nearSum += n;
+      otherSum += o;
     }
-    tiles.header.listed = sum;
-    tiles.header.dispatch[0] = min(sum, 65535u); // the resolve loops over the rest
-    tiles.header.dispatch[1] = 1u;
-    tiles.header.dispatch[2] = 1u;
+    tiles.header.listed = nearSum + otherSum;
+    tiles.header.nearHead = nearTotal = nearSum;
+    // Each resolve loops over the tiles past 65535 workgroups.
+    tiles.header.dispatch = uint[3](min(nearSum, 65535u), 1u, 1u);
+    tiles.header.headlessDispatch = uint[3](min(otherSum, 65535u), 1u, 1u);
   }
   barrier();
-  uint slot = count + chunkStart[lane];
-  for (uint t = first; t < end; ++t)
-    if (tiles.data[t] != 0u) tiles.data[slot++] = t;
+  uint nearSlot = count + nearStart[lane], otherSlot = count + nearTotal + otherStart[lane];
+  for (uint t = first; t < end; ++t) {
+    if (tiles.data[t] == 0u) continue;
+    if (tileMeetsHeadArea(t))
+      tiles.data[nearSlot++] = t;
+    else
+      tiles.data[otherSlot++] = t;
+  }
   probeLoopPasses();
 }

@@ -5,8 +5,10 @@
 // interpolated along its segment (perspective-correct), and every sample is clamped and
 // quantized to 8 bits before the average, as a multisample resolve of an RGBA8 attachment does.
 // Pixels no strand covers, and tiles no segment marked, keep the head pass's resolve. Built
-// twice: multisampled, and with -DSINGLE_SAMPLE, where the head pass drew into the resolved
-// image itself.
+// three times: multisampled, for the marked tiles that meet the head's area; with -DHEADLESS, for
+// the others, where every head sample is the background at the far plane and none is read
+// (lavapipe would read them all, whatever the pixel); and with -DSINGLE_SAMPLE, where the head
+// pass drew into the resolved image itself over the whole target, so every tile meets its area.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_samplerless_texture_functions : require
@@ -43,7 +45,7 @@ bool inHeadArea(ivec2 pixel) {
 // The head's colour at sample s; `resolvedHead` is the resolved image's pixel before this pass
 // writes it (where the head pass drew into it itself, or outside its area, the head's colour).
 vec3 headSample(ivec2 pixel, int s, vec3 resolvedHead) {
-#ifdef SINGLE_SAMPLE
+#if defined(SINGLE_SAMPLE) || defined(HEADLESS)
   return resolvedHead;
 #else
   return inHeadArea(pixel) ? texelFetch(headColor, pixel, s).rgb : resolvedHead;
@@ -51,8 +53,12 @@ vec3 headSample(ivec2 pixel, int s, vec3 resolvedHead) {
 }
 
 float headSampleDepth(ivec2 pixel, int s) {
+#ifdef HEADLESS
+  return 1.0;
+#else
   // The single-sample texelFetch's third argument is the level, 0.
   return inHeadArea(pixel) ? texelFetch(headDepth, pixel, s).r : 1.0;
+#endif
 }
 
 // The segment's colour at the pixel centre, clamped and quantized as an RGBA8 sample.
@@ -110,13 +116,19 @@ void resolveTile(uint tile) {
   imageStore(resolved, pixel, vec4(sum / float(kSamples), 1.0));
 }
 
-// One workgroup per tile the raster pass marked (strands_list.comp.glsl listed them); the end is
-// tested at the bottom too, or a last pass with no lane active would run a whole tile's work.
+// One workgroup per tile of its part of the list strands_list.comp.glsl made: the tiles that meet
+// the head's area, or with -DHEADLESS the rest. The end is tested at the bottom too, or a last
+// pass with no lane active would run a whole tile's work.
 void main() {
-  uint count = tileCount();
-  for (uint k = gl_WorkGroupID.x; k < tiles.header.listed; k += gl_NumWorkGroups.x) {
-    resolveTile(tiles.data[count + k]);
-    if (k + gl_NumWorkGroups.x >= tiles.header.listed) break;
+#ifdef HEADLESS
+  uint begin = tiles.header.nearHead, end = tiles.header.listed;
+#else
+  uint begin = 0u, end = tiles.header.nearHead;
+#endif
+  uint list = tileCount() + begin;
+  for (uint k = gl_WorkGroupID.x; begin + k < end; k += gl_NumWorkGroups.x) {
+    resolveTile(tiles.data[list + k]);
+    if (begin + k + gl_NumWorkGroups.x >= end) break;
   }
   probeLoopPasses();
 }

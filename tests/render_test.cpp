@@ -299,7 +299,7 @@ TEST(Render, WithoutALoopCapTheComputeRasterizerHasNoChunkPass) {
   EXPECT_FALSE(app.plan.hasBuffer("raster_chunks"));
   EXPECT_FALSE(app.renderer.chunkPipeline);
   EXPECT_FALSE(app.renderer.chunks.buffer);
-  EXPECT_EQ(app.plan.passes.back().dispatchesPerFrame, 3u);
+  EXPECT_EQ(app.plan.passes.back().dispatchesPerFrame, 4u); // raster, list and the two resolves
   vk::Rgba8Image uncapped = app::renderOffscreen(app, 90);
   app::destroyApp(app);
   EXPECT_EQ(vk::validationMessageCount(), 0u);

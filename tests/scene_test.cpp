@@ -325,10 +325,11 @@ TEST(FramePlan, CreasesArePlannedOnlyWhereSpheresOverlap) {
   EXPECT_EQ(creases(scene), 1u);
 }
 
-// The compute rasterizer: three dispatches instead of the strand draw, a visibility buffer of one
-// 64-bit key per sample, a mark and a list entry per 8 x 8 tile; where the device caps an
-// invocation's loop passes (lavapipe's 65535), a fourth for the deferred walks and room for every
-// segment in their list; the single-sample resolve where there is no MSAA.
+// The compute rasterizer: three dispatches instead of the strand draw, and with MSAA a fourth, the
+// resolve of the tiles away from the head's area; a visibility buffer of one 64-bit key per sample,
+// a mark and a list entry per 8 x 8 tile; where the device caps an invocation's loop passes
+// (lavapipe's 65535), one more for the deferred walks and room for every segment in their list;
+// the single-sample resolve alone where there is no MSAA.
 TEST(FramePlan, ComputeRasterizerHasThreeDispatchesAKeyPerSampleAndTwoWordsPerTile) {
   hair::Scene scene = hair::defaultScene();
   scene.expansion = hair::Expansion::Compute;
@@ -337,8 +338,9 @@ TEST(FramePlan, ComputeRasterizerHasThreeDispatchesAKeyPerSampleAndTwoWordsPerTi
   ASSERT_TRUE(hair::loadSceneAssets(scene, assets, error)) << error;
   hair::FramePlan uncapped = hair::makePlan(scene, assets.strands, assets.headMesh, 4);
   EXPECT_EQ(uncapped.passes.back().pipelines,
-            (std::vector<std::string>{"head_sphere", "strands_raster", "strands_list", "strands_resolve"}));
-  EXPECT_EQ(uncapped.passes.back().dispatchesPerFrame, 3u);
+            (std::vector<std::string>{"head_sphere", "strands_raster", "strands_list", "strands_resolve",
+                                      "strands_resolve_headless"}));
+  EXPECT_EQ(uncapped.passes.back().dispatchesPerFrame, 4u);
   EXPECT_FALSE(uncapped.pipeline("strands_raster_chunks"));
   EXPECT_FALSE(uncapped.hasBuffer("raster_chunks"));
   hair::FramePlan plan = hair::makePlan(scene, assets.strands, assets.headMesh, 4, false, 65535);
@@ -347,14 +349,17 @@ TEST(FramePlan, ComputeRasterizerHasThreeDispatchesAKeyPerSampleAndTwoWordsPerTi
   ASSERT_TRUE(plan.pipeline("strands_raster_chunks"));
   ASSERT_TRUE(plan.pipeline("strands_resolve"));
   EXPECT_EQ(plan.pipeline("strands_resolve")->shaders, std::vector<std::string>{"strands_resolve.comp"});
+  ASSERT_TRUE(plan.pipeline("strands_resolve_headless"));
+  EXPECT_EQ(plan.pipeline("strands_resolve_headless")->shaders,
+            std::vector<std::string>{"strands_resolve_headless.comp"});
   EXPECT_EQ(plan.passes.back().pipelines,
             (std::vector<std::string>{"head_sphere", "strands_raster", "strands_raster_chunks", "strands_list",
-                                      "strands_resolve"}));
+                                      "strands_resolve", "strands_resolve_headless"}));
   EXPECT_EQ(plan.passes.back().drawsPerFrame, 1u);
-  EXPECT_EQ(plan.passes.back().dispatchesPerFrame, 4u);
+  EXPECT_EQ(plan.passes.back().dispatchesPerFrame, 5u);
   EXPECT_EQ(plan.bufferBytes("visibility"), uint64_t(scene.width) * scene.height * 4 * 8);
-  // 1280 x 720 is 160 x 90 tiles; a four-word header.
-  EXPECT_EQ(plan.bufferBytes("tiles"), (4 + 2 * 160 * 90) * 4u);
+  // 1280 x 720 is 160 x 90 tiles; an eight-word header (two indirect dispatches and two counts).
+  EXPECT_EQ(plan.bufferBytes("tiles"), (8 + 2 * 160 * 90) * 4u);
   // A four-word header and room for every segment.
   EXPECT_EQ(plan.bufferBytes("raster_chunks"), (4 + uint64_t(plan.segmentCount)) * 4u);
   // The keys and the tiles are the image's, not the hair's: per strand the plan is the geometry
@@ -365,6 +370,8 @@ TEST(FramePlan, ComputeRasterizerHasThreeDispatchesAKeyPerSampleAndTwoWordsPerTi
   EXPECT_EQ(memory["bytes_for_the_image"], images + plan.bufferBytes("visibility") + plan.bufferBytes("tiles"));
   hair::FramePlan single = hair::makePlan(scene, assets.strands, assets.headMesh, 1);
   EXPECT_EQ(single.pipeline("strands_resolve")->shaders, std::vector<std::string>{"strands_resolve_single.comp"});
+  EXPECT_FALSE(single.pipeline("strands_resolve_headless")); // the head pass renders the whole target
+  EXPECT_EQ(single.passes.back().dispatchesPerFrame, 3u);
   EXPECT_EQ(single.bufferBytes("visibility"), uint64_t(scene.width) * scene.height * 8);
   scene.expansion = hair::Expansion::Geometry;
   hair::FramePlan geometry = hair::makePlan(scene, assets.strands, assets.headMesh, 4);

@@ -83,8 +83,11 @@ void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
       // walks that could run past its share to the chunk pass, through a list with room for every
       // segment, 4 bytes each. A device without the cap has neither.
       bool deferWalks = plan.loopPassLimit != 0;
+      // With MSAA the head pass renders only the head's area, and the tiles that do not meet it go
+      // to a resolve that reads no head sample (renderer.cpp headArea, shared.h TilesHeader).
       std::vector<std::string> dispatches = {"strands_raster", "strands_list", "strands_resolve"};
       if (deferWalks) dispatches.insert(dispatches.begin() + 1, "strands_raster_chunks");
+      if (samples > 1) dispatches.push_back("strands_resolve_headless");
       plan.pipelines.push_back({"strands_raster", {"strands_raster.comp"}, {{"samples", samples}}});
       if (deferWalks)
         plan.pipelines.push_back({"strands_raster_chunks", {"strands_raster_chunks.comp"}, {{"samples", samples}}});
@@ -92,6 +95,9 @@ void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
       plan.pipelines.push_back({"strands_resolve",
                                 {samples > 1 ? "strands_resolve.comp" : "strands_resolve_single.comp"},
                                 {{"samples", samples}, lobe}});
+      if (samples > 1)
+        plan.pipelines.push_back(
+            {"strands_resolve_headless", {"strands_resolve_headless.comp"}, {{"samples", samples}, lobe}});
       pass.pipelines.insert(pass.pipelines.end(), dispatches.begin(), dispatches.end());
       pass.dispatchesPerFrame = uint32_t(dispatches.size());
       plan.buffers.push_back({"visibility", pixels * samples * sizeof(uint64_t), false, true});

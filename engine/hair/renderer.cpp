@@ -8,6 +8,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <algorithm>
+#include <cstddef>
 #include <cstdio>
 #include <cstdlib>
 
@@ -126,6 +127,7 @@ void createComputePipelines(const vk::Context& context, const FramePlan& plan, S
   if (plan.pipeline("strands_raster_chunks")) renderer.chunkPipeline = create("strands_raster_chunks");
   renderer.listPipeline = create("strands_list");
   renderer.resolvePipeline = create("strands_resolve");
+  if (plan.pipeline("strands_resolve_headless")) renderer.headlessResolvePipeline = create("strands_resolve_headless");
 }
 
 void createPipelines(const vk::Context& context, const FramePlan& plan, StrandRenderer& renderer) {
@@ -247,6 +249,7 @@ void destroyRenderer(const vk::Context& context, StrandRenderer& renderer) {
   vkDestroyPipeline(context.device, renderer.chunkPipeline, nullptr);
   vkDestroyPipeline(context.device, renderer.listPipeline, nullptr);
   vkDestroyPipeline(context.device, renderer.resolvePipeline, nullptr);
+  vkDestroyPipeline(context.device, renderer.headlessResolvePipeline, nullptr);
   vkDestroyPipelineLayout(context.device, renderer.layout, nullptr);
   vkDestroyPipelineLayout(context.device, renderer.computeLayout, nullptr);
   vkDestroyDescriptorSetLayout(context.device, renderer.setLayout, nullptr);
@@ -560,6 +563,14 @@ void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const Stran
                                writes.data());
   vkCmdPushConstants(cmd, renderer.computeLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(draw), &draw);
   vkCmdDispatchIndirect(cmd, renderer.tiles.buffer, 0); // the list pass wrote the marked tiles' count
+  if (renderer.headlessResolvePipeline) {
+    // The other marked tiles, whose head samples are the background: other pixels of the same
+    // image, which validation cannot tell apart, so after a barrier.
+    vk::memoryBarrier(cmd, compute, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, compute,
+                      VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.headlessResolvePipeline);
+    vkCmdDispatchIndirect(cmd, renderer.tiles.buffer, offsetof(gpu::TilesHeader, headlessDispatch));
+  }
   // The host reads the loop probe after the frame's fence.
   if (renderer.loopProbe.buffer) {
     vk::memoryBarrier(cmd, compute, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, VK_PIPELINE_STAGE_2_HOST_BIT,

@@ -36,6 +36,7 @@ struct StrandRenderer {
   VkPipeline chunkPipeline = VK_NULL_HANDLE; // the raster pass's deferred walks
   VkPipeline listPipeline = VK_NULL_HANDLE;
   VkPipeline resolvePipeline = VK_NULL_HANDLE;
+  VkPipeline headlessResolvePipeline = VK_NULL_HANDLE; // with MSAA: the tiles away from the head's area
   vk::Buffer visibility; // a 64-bit key per sample, cleared every frame
   vk::Buffer tiles;      // the tiles the raster pass marks (shared.h TilesHeader), cleared every frame
   vk::Buffer chunks;     // the walks it defers (shared.h RasterChunksHeader), emptied every frame
