@@ -353,6 +353,36 @@ TEST(Render, TheHeadPassRendersOnlyTheHeadsBox) {
   EXPECT_EQ(vk::validationMessageCount(), 0u);
 }
 
+// The head pass over the head's box only, and the tiles outside it resolved without head samples,
+// change no pixel: the image is byte for byte the one the head pass over the whole target gives,
+// where every tile's resolve reads the head's samples. Sintel's mesh head too. The comparisons
+// with the geometry shader leave room for depth ties: tiles with head pixels sent to the headless
+// resolve (the test of a tile against the box moved 48 pixels in) passed the default scene's
+// there, at 0.885 levels, and fail here, at 1.19.
+TEST(Render, TheHeadsBoxChangesNoPixel) {
+  std::string absent;
+  hair::Scene sintel = sintelScene(absent);
+  std::vector<std::pair<const char*, hair::Scene>> scenes = {{"default", hair::defaultScene()}};
+  if (absent.empty()) scenes.push_back({"sintel", sintel});
+  for (auto [name, scene] : scenes) {
+    scene.expansion = hair::Expansion::Compute;
+    scene.width = 480;
+    scene.height = 270;
+    vk::Rgba8Image images[2];
+    for (int whole = 0; whole < 2; ++whole) {
+      app::App app;
+      ASSERT_TRUE(startValidated(app, scene));
+      app.renderer.wholeHeadArea = whole == 1;
+      images[whole] = app::renderOffscreen(app, 30);
+      app::destroyApp(app);
+      EXPECT_EQ(vk::validationMessageCount(), 0u);
+    }
+    ImageDifference difference = compare(images[0], images[1]);
+    EXPECT_EQ(difference.maxLevels, 0) << name << ": mean " << difference.meanLevels << " levels";
+    EXPECT_GT(coverage(images[0]), 0.1);
+  }
+}
+
 TEST(Render, ACameraLookingStraightDownOrUpHasAView) {
   for (double height : {1.0, -1.0}) {
     hair::Camera camera = hair::defaultScene().camera;

@@ -362,7 +362,7 @@ void beginTarget(VkCommandBuffer cmd, const RenderTarget& target, const VkRect2D
 VkRect2D headArea(const StrandRenderer& renderer, const View& view, const glm::dmat4& headToWorld) {
   const RenderTarget& target = renderer.target;
   VkRect2D whole = {{0, 0}, target.resolved.extent}, corner = {{0, 0}, {1, 1}};
-  if (!target.computeResolve || !target.color.image) return whole;
+  if (!target.computeResolve || !target.color.image || renderer.wholeHeadArea) return whole;
   if (renderer.head == HeadShape::None) return corner;
   glm::dmat4 toClip = glm::dmat4(view.viewProjection) * headToWorld;
   glm::dvec2 size(target.resolved.extent.width, target.resolved.extent.height);

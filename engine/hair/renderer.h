@@ -52,6 +52,7 @@ struct StrandRenderer {
   uint32_t meshIndexCount = 0;
   HeadShape head = HeadShape::None;
   glm::dvec3 headLow{0.0}, headHigh{0.0}; // the head's box in head space (the sphere's radius applied)
+  bool wholeHeadArea = false;             // for tests: the head pass over the whole target always (headArea)
   vk::Buffer indices;
   vk::Buffer attributes;
   vk::Buffer material;
