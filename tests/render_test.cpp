@@ -309,7 +309,7 @@ TEST(Render, WithoutALoopCapTheComputeRasterizerHasNoChunkPass) {
 
 // A camera straight above or below its target looks along the up axis: the view must still be a
 // rotation, with the target at the centre and the world's x and z along the screen's axes.
-// With the compute rasterizer at 4x the head pass renders only the head's projected box, and the
+// With the compute rasterizer at 4x the head pass renders only the head's box on the screen, and the
 // resolve takes the background outside it (the comparisons above hold the image to the geometry
 // shader's). The box must hold every point of the head, should be a small part of the target, and
 // must be the whole target where a corner of the head's box is behind the eye, and for the
@@ -323,7 +323,8 @@ TEST(Render, TheHeadPassRendersOnlyTheHeadsBox) {
   hair::View view = app::sceneView(app, scene.camera);
   VkRect2D area = hair::headArea(app.renderer, view, head);
   // Points over the head's sphere, a Fibonacci spiral: each pixel they land on lies in the box
-  // (measured: 401x385 pixels at 1280x720, 16.8% of the target, the projection of the sphere's cube).
+  // (measured: 318x321 pixels at 1280x720, 11.1% of the target: the sphere's outline; the
+  // projection of its cube, before, was 401x385).
   int outside = 0;
   for (int i = 0; i < 4000; ++i) {
     double z = 1.0 - (i + 0.5) / 2000.0, ring = std::sqrt(std::max(0.0, 1.0 - z * z)), azimuth = 2.39996323 * i;
@@ -335,6 +336,8 @@ TEST(Render, TheHeadPassRendersOnlyTheHeadsBox) {
   }
   EXPECT_EQ(outside, 0) << "of 4000 points of the head";
   double share = double(area.extent.width) * area.extent.height / (double(scene.width) * scene.height);
+  std::printf("the head's area: %ux%u pixels at (%d, %d), %.1f%% of the target\n", area.extent.width,
+              area.extent.height, area.offset.x, area.offset.y, 100.0 * share);
   EXPECT_LT(share, 0.2) << "the head's box, " << area.extent.width << "x" << area.extent.height;
   EXPECT_GT(share, 0.02);
   hair::Camera inside = scene.camera; // in the head, looking out

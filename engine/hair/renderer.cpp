@@ -8,6 +8,7 @@
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstddef>
 #include <cstdio>
 #include <cstdlib>
@@ -359,6 +360,28 @@ void beginTarget(VkCommandBuffer cmd, const RenderTarget& target, const VkRect2D
 
 } // namespace
 
+namespace {
+
+// The screen bounds (normalized device x and y) of the unit sphere that `toClip` takes to clip
+// space, from the planes x = t w and y = t w tangent to it (the dual of the sphere's quadric,
+// diag(1, 1, 1, -1), through the matrix's rows); false where the sphere reaches w <= 0.
+bool sphereBounds(const glm::dmat4& toClip, glm::dvec2& low, glm::dvec2& high) {
+  auto row = [&](int i) { return glm::dvec4(toClip[0][i], toClip[1][i], toClip[2][i], toClip[3][i]); };
+  auto dual = [](glm::dvec4 u, glm::dvec4 v) { return u.x * v.x + u.y * v.y + u.z * v.z - u.w * v.w; };
+  glm::dvec4 w = row(3);
+  double a = dual(w, w); // negative where the sphere lies wholly at w > 0
+  if (!(a < -1e-12 && w.w > 0.0)) return false;
+  for (int axis = 0; axis < 2; ++axis) {
+    glm::dvec4 r = row(axis);
+    double b = dual(r, w), c = dual(r, r), root = std::sqrt(std::max(0.0, b * b - a * c));
+    low[axis] = (b + root) / a; // a < 0: the lesser root
+    high[axis] = (b - root) / a;
+  }
+  return std::isfinite(low.x) && std::isfinite(low.y) && std::isfinite(high.x) && std::isfinite(high.y);
+}
+
+} // namespace
+
 VkRect2D headArea(const StrandRenderer& renderer, const View& view, const glm::dmat4& headToWorld) {
   const RenderTarget& target = renderer.target;
   VkRect2D whole = {{0, 0}, target.resolved.extent}, corner = {{0, 0}, {1, 1}};
@@ -367,7 +390,14 @@ VkRect2D headArea(const StrandRenderer& renderer, const View& view, const glm::d
   glm::dmat4 toClip = glm::dmat4(view.viewProjection) * headToWorld;
   glm::dvec2 size(target.resolved.extent.width, target.resolved.extent.height);
   glm::dvec2 low(size), high(0.0);
-  for (int i = 0; i < 8; ++i) {
+  // The sphere's own outline, which its tessellation lies within; a mesh's box, its corners projected.
+  if (renderer.head == HeadShape::Sphere) {
+    glm::dvec2 ndcLow, ndcHigh;
+    if (!sphereBounds(glm::scale(toClip, glm::dvec3(renderer.headHigh.x)), ndcLow, ndcHigh)) return whole;
+    low = (ndcLow * 0.5 + 0.5) * size;
+    high = (ndcHigh * 0.5 + 0.5) * size;
+  }
+  for (int i = 0; renderer.head == HeadShape::Mesh && i < 8; ++i) {
     glm::dvec3 box((i & 1) ? renderer.headHigh.x : renderer.headLow.x,
                    (i & 2) ? renderer.headHigh.y : renderer.headLow.y,
                    (i & 4) ? renderer.headHigh.z : renderer.headLow.z);

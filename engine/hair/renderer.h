@@ -79,10 +79,11 @@ struct View {
 };
 
 // The pixels the head pass renders. With the compute rasterizer at more than one sample only the
-// head's own samples are read back, so the pass renders the head's box projected, a pixel wider each
-// way (a 1x1 corner where no head shows; the whole target where a corner of the box is not in front
-// of the eye), and the resolve takes the background elsewhere: clearing and resolving every sample
-// of the target was about a third of a one-strand frame on lavapipe. Otherwise the whole target.
+// head's own samples are read back, so the pass renders the bounds of the head's outline (a
+// sphere's own; a mesh's box projected), a pixel wider each way (a 1x1 corner where no head shows;
+// the whole target where the head reaches behind the eye), and the resolve takes the background
+// elsewhere: clearing and resolving every sample of the target was about a third of a one-strand
+// frame on lavapipe. Otherwise the whole target.
 VkRect2D headArea(const StrandRenderer& renderer, const View& view, const glm::dmat4& headToWorld);
 
 // Records one frame into the renderer's target. The head is drawn at `headToWorld`.
