@@ -358,10 +358,6 @@ void beginTarget(VkCommandBuffer cmd, const RenderTarget& target, const VkRect2D
   vkCmdSetScissor(cmd, 0, 1, &scissor);
 }
 
-} // namespace
-
-namespace {
-
 // The screen bounds (normalized device x and y) of the unit sphere that `toClip` takes to clip
 // space, from the planes x = t w and y = t w tangent to it (the dual of the sphere's quadric,
 // diag(1, 1, 1, -1), through the matrix's rows); false where the sphere reaches w <= 0.
@@ -393,7 +389,8 @@ VkRect2D headArea(const StrandRenderer& renderer, const View& view, const glm::d
   // The sphere's own outline, which its tessellation lies within; a mesh's box, its corners projected.
   if (renderer.head == HeadShape::Sphere) {
     glm::dvec2 ndcLow, ndcHigh;
-    if (!sphereBounds(glm::scale(toClip, glm::dvec3(renderer.headHigh.x)), ndcLow, ndcHigh)) return whole;
+    double radius = renderer.headHigh.x; // its box is the radius each way
+    if (!sphereBounds(glm::scale(toClip, glm::dvec3(radius)), ndcLow, ndcHigh)) return whole;
     low = (ndcLow * 0.5 + 0.5) * size;
     high = (ndcHigh * 0.5 + 0.5) * size;
   }
