@@ -321,7 +321,7 @@ TEST(Render, TheHeadPassRendersOnlyTheHeadsBox) {
   ASSERT_TRUE(startValidated(app, scene));
   glm::dmat4 head = hair::simulationTransform(scene, 0.0);
   hair::View view = app::sceneView(app, scene.camera);
-  VkRect2D area = hair::headArea(app.renderer, view, head);
+  VkRect2D area = hair::headArea(app.renderer, scene, view, head);
   // Points over the head's sphere, a Fibonacci spiral: each pixel they land on lies in the box
   // (measured: 318x321 pixels at 1280x720, 11.1% of the target: the sphere's outline; the
   // projection of its cube, before, was 401x385).
@@ -343,13 +343,13 @@ TEST(Render, TheHeadPassRendersOnlyTheHeadsBox) {
   hair::Camera inside = scene.camera; // in the head, looking out
   inside.eye = {0.02, -0.09, 0.0};
   inside.target = {0.5, -0.09, 0.0};
-  VkRect2D whole = hair::headArea(app.renderer, app::sceneView(app, inside), head);
+  VkRect2D whole = hair::headArea(app.renderer, scene, app::sceneView(app, inside), head);
   EXPECT_EQ(whole.extent.width, scene.width);
   EXPECT_EQ(whole.extent.height, scene.height);
   app::destroyApp(app);
   scene.expansion = hair::Expansion::Geometry;
   ASSERT_TRUE(startValidated(app, scene));
-  whole = hair::headArea(app.renderer, app::sceneView(app, scene.camera), head);
+  whole = hair::headArea(app.renderer, scene, app::sceneView(app, scene.camera), head);
   EXPECT_EQ(whole.extent.width, scene.width);
   EXPECT_EQ(whole.extent.height, scene.height);
   app::destroyApp(app);

@@ -190,13 +190,10 @@ StrandRenderer createRenderer(const vk::Context& context, const FramePlan& plan,
   gpu::Material material = materialBlock(scene);
   renderer.material = uploadPlanned(context, plan, "material", VK_BUFFER_USAGE_UNIFORM_BUFFER_BIT, &material);
   renderer.meshIndexCount = plan.headIndexCount;
-  if (plan.head == HeadShape::Sphere) {
-    renderer.headLow = glm::dvec3(-scene.head.radiusMeters);
-    renderer.headHigh = glm::dvec3(scene.head.radiusMeters);
-  } else if (plan.head == HeadShape::Mesh && !headMesh.positions.empty()) {
+  if (plan.head == HeadShape::Mesh && !headMesh.positions.empty()) {
     MeshBounds bounds = meshBounds(headMesh);
-    renderer.headLow = bounds.low;
-    renderer.headHigh = bounds.high;
+    renderer.meshLow = bounds.low;
+    renderer.meshHigh = bounds.high;
   }
   renderer.meshPositions = uploadPlanned(context, plan, "mesh_positions", storage, asVec4(headMesh.positions).data());
   renderer.meshNormals = uploadPlanned(context, plan, "mesh_normals", storage, asVec4(headMesh.normals).data());
@@ -378,7 +375,7 @@ bool sphereBounds(const glm::dmat4& toClip, glm::dvec2& low, glm::dvec2& high) {
 
 } // namespace
 
-VkRect2D headArea(const StrandRenderer& renderer, const View& view, const glm::dmat4& headToWorld) {
+VkRect2D headArea(const StrandRenderer& renderer, const Scene& scene, const View& view, const glm::dmat4& headToWorld) {
   const RenderTarget& target = renderer.target;
   VkRect2D whole = {{0, 0}, target.resolved.extent}, corner = {{0, 0}, {1, 1}};
   if (!target.computeResolve || !target.color.image || renderer.wholeHeadArea) return whole;
@@ -386,23 +383,22 @@ VkRect2D headArea(const StrandRenderer& renderer, const View& view, const glm::d
   glm::dmat4 toClip = glm::dmat4(view.viewProjection) * headToWorld;
   glm::dvec2 size(target.resolved.extent.width, target.resolved.extent.height);
   glm::dvec2 low(size), high(0.0);
-  // The sphere's own outline, which its tessellation lies within; a mesh's box, its corners projected.
-  if (renderer.head == HeadShape::Sphere) {
+  if (renderer.head == HeadShape::Sphere) { // its own outline, which its tessellation lies within
     glm::dvec2 ndcLow, ndcHigh;
-    double radius = renderer.headHigh.x; // its box is the radius each way
-    if (!sphereBounds(glm::scale(toClip, glm::dvec3(radius)), ndcLow, ndcHigh)) return whole;
+    if (!sphereBounds(glm::scale(toClip, glm::dvec3(scene.head.radiusMeters)), ndcLow, ndcHigh)) return whole;
     low = (ndcLow * 0.5 + 0.5) * size;
     high = (ndcHigh * 0.5 + 0.5) * size;
-  }
-  for (int i = 0; renderer.head == HeadShape::Mesh && i < 8; ++i) {
-    glm::dvec3 box((i & 1) ? renderer.headHigh.x : renderer.headLow.x,
-                   (i & 2) ? renderer.headHigh.y : renderer.headLow.y,
-                   (i & 4) ? renderer.headHigh.z : renderer.headLow.z);
-    glm::dvec4 clip = toClip * glm::dvec4(box, 1.0);
-    if (!(clip.w > 1e-9)) return whole;
-    glm::dvec2 pixel = (glm::dvec2(clip) / clip.w * 0.5 + 0.5) * size;
-    low = glm::min(low, pixel);
-    high = glm::max(high, pixel);
+  } else { // a mesh: its box's corners projected
+    for (int i = 0; i < 8; ++i) {
+      glm::dvec3 box((i & 1) ? renderer.meshHigh.x : renderer.meshLow.x,
+                     (i & 2) ? renderer.meshHigh.y : renderer.meshLow.y,
+                     (i & 4) ? renderer.meshHigh.z : renderer.meshLow.z);
+      glm::dvec4 clip = toClip * glm::dvec4(box, 1.0);
+      if (!(clip.w > 1e-9)) return whole;
+      glm::dvec2 pixel = (glm::dvec2(clip) / clip.w * 0.5 + 0.5) * size;
+      low = glm::min(low, pixel);
+      high = glm::max(high, pixel);
+    }
   }
   glm::dvec2 from = glm::clamp(glm::floor(low) - 1.0, glm::dvec2(0.0), size);
   glm::dvec2 to = glm::clamp(glm::ceil(high) + 1.0, glm::dvec2(0.0), size);
@@ -613,7 +609,7 @@ void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const Stran
 void recordRender(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
                   const Simulation& simulation, const Scene& scene, const View& view, const glm::dmat4& headToWorld) {
   gpu::DrawParams draw = drawParams(renderer, scene, view);
-  VkRect2D area = headArea(renderer, view, headToWorld);
+  VkRect2D area = headArea(renderer, scene, view, headToWorld);
   draw.headArea =
       glm::uvec4(area.offset.x, area.offset.y, area.offset.x + area.extent.width, area.offset.y + area.extent.height);
   if (renderer.rasterPipeline) rasterizeStrands(cmd, context, renderer, draw);

@@ -51,7 +51,7 @@ struct StrandRenderer {
   vk::Buffer meshIndices;
   uint32_t meshIndexCount = 0;
   HeadShape head = HeadShape::None;
-  glm::dvec3 headLow{0.0}, headHigh{0.0}; // the head's box in head space (the sphere's radius applied)
+  glm::dvec3 meshLow{0.0}, meshHigh{0.0}; // a mesh head's box in head space (meshBounds)
   bool wholeHeadArea = false;             // for tests: the head pass over the whole target always (headArea)
   vk::Buffer indices;
   vk::Buffer attributes;
@@ -84,7 +84,7 @@ struct View {
 // the whole target where the head reaches behind the eye), and the resolve takes the background
 // elsewhere: clearing and resolving every sample of the target was about a third of a one-strand
 // frame on lavapipe. Otherwise the whole target.
-VkRect2D headArea(const StrandRenderer& renderer, const View& view, const glm::dmat4& headToWorld);
+VkRect2D headArea(const StrandRenderer& renderer, const Scene& scene, const View& view, const glm::dmat4& headToWorld);
 
 // Records one frame into the renderer's target. The head is drawn at `headToWorld`.
 void recordRender(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
