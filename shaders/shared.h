@@ -122,6 +122,7 @@ SHARED_CONST kSpecStages = 9;          // simulate.comp, DFTL: substeps pipeline
 SHARED_CONST kSpecChunked = 10;        // simulate.comp, DFTL: 1 = a frame has more substeps than stages
 SHARED_CONST kSpecLoopProbe = 11;      // simulate.comp and the compute rasterizer: 1 = run the loop probe
 SHARED_CONST kSpecCreases = 12; // simulate_colliders.comp, DFTL: 1 = two spheres overlap, 2 = three (leaveCrease)
+SHARED_CONST kSpecPinned = 13;  // simulate.comp: 1 = some strand pins more particles than its root (Strand)
 SHARED_CONST kMaxStages = 4;           // more stages would cost lavapipe compile time for little gain
 SHARED_CONST kMaxColliders = 64;       // a scene lists at most this many spheres
 SHARED_CONST kFoundSpheresMax = 16;    // DFTL finds the spheres a particle touches up to this many (simulate_dftl.glsl)
@@ -129,7 +130,8 @@ SHARED_CONST kFoundSpheresMax = 16;    // DFTL finds the spheres a particle touc
 struct Strand {
   uint firstParticle;
   uint particleCount;
-  uint pad0;
+  uint pinnedCount; // particles 0 .. pinnedCount - 1 ride with the head at their rest pose (inverse mass 0):
+                    // the root, and in some .tfx files the next few (at least 1 where particleCount > 0)
   uint pad1;
   vec4 rootLocal;      // xyz: root position in head space (metres)
   vec4 directionLocal; // xyz: unit growth direction at the root in head space

@@ -36,6 +36,7 @@ layout(constant_id = 6) const bool kStats = false;
 layout(constant_id = 7) const uint kMaxParticles = 16; // kSpecMaxParticles: the longest strand's count
 layout(constant_id = 9) const uint kStages = 4;       // kSpecStages, DFTL: substeps per sweep, 1 to kMaxStages
 layout(constant_id = 10) const bool kChunked = false; // kSpecChunked, DFTL: a frame may have more substeps than kStages
+layout(constant_id = 13) const bool kPinned = false;  // kSpecPinned: some strand pins more than its root (Strand)
 
 layout(std430, binding = kBindingPositions) writeonly buffer Positions { vec4 positions[]; };    // read via positionsIn
 layout(std430, binding = kBindingVelocities) writeonly buffer Velocities { vec4 velocities[]; }; // read via velocitiesIn
@@ -155,6 +156,8 @@ vec3 pushOutOfSpheres(vec3 p) {
 // Where a substep's head transform `head` puts the strand's root, its growth direction there, and
 // the colliders (row `row` of spheres). Every path takes them from here.
 vec3 rootPosition(mat4 head, Strand strand) { return (head * vec4(strand.rootLocal.xyz, 1.0)).xyz; }
+// Particle `particle` (an index into the buffers) of a pinned prefix: its rest pose on the head.
+vec3 pinnedPosition(mat4 head, uint particle) { return (head * vec4(restPose[particle].xyz, 1.0)).xyz; }
 vec3 rootGrowthDirection(mat4 head, Strand strand) {
   return safeNormalize(mat3(head) * strand.directionLocal.xyz, vec3(0.0, -1.0, 0.0));
 }
@@ -184,8 +187,8 @@ void substepsInTurn(Strand strand, uint first, uint count, uint from, inout vec2
     motion = vec2(0.0);
     bool finite = true;
     if (jumped) resetToRestPose(first, count, head);
-    else if (kPbd) motion = pbdStep(count, root, finite);
-    else motion = dftlStep(count, root, rootDirection, finite);
+    else if (kPbd) motion = pbdStep(head, strand, count, root, finite);
+    else motion = dftlStep(head, strand, count, root, rootDirection, finite);
     bool bad = frame.guards.y != 0.0 && !finite;
     nonFinite = nonFinite || bad;
     if (bad) {

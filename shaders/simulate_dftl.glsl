@@ -167,8 +167,10 @@ vec2 addMotion(vec2 motion, vec3 q, vec3 old) {
 
 // DFTL: one sweep from the root; the collision is resolved at each particle as it settles. Returns
 // the realized kinetic energy (unit masses) and the largest realized speed of the substep; `finite`
-// says whether every position and velocity it wrote is finite.
-vec2 dftlStep(uint count, vec3 root, vec3 direction, out bool finite) {
+// says whether every position and velocity it wrote is finite. The strand's pinned particles after
+// the root (kPinned) go where `head` puts their rest pose, with their realized velocity, as the
+// root does; they count in neither the energy nor the speed.
+vec2 dftlStep(mat4 head, Strand strand, uint count, vec3 root, vec3 direction, out bool finite) {
   float dt = frame.gravityDt.w;
   v[0] = (root - x[0].xyz) / dt;
   x[0].xyz = root;
@@ -180,20 +182,24 @@ vec2 dftlStep(uint count, vec3 root, vec3 direction, out bool finite) {
     vec3 old = x[i].xyz;
     vec3 correction; // d_i
     vec3 q = settleParticle(leader, old, v[i], restLength[i], direction, 0, correction);
+    bool pinned = kPinned && i < strand.pinnedCount;
+    if (pinned) q = pinnedPosition(head, strand.firstParticle + i);
     if (i >= 2) {
-      v[i - 1] = leaderVelocity(leader, leaderOld) - frame.damping * correction / dt;
+      v[i - 1] = kPinned && i - 1u < strand.pinnedCount ? (leader - leaderOld) / dt
+                                                         : leaderVelocity(leader, leaderOld) - frame.damping * correction / dt;
       finite = finite && isFinite(v[i - 1]);
     }
     x[i].xyz = q;
     finite = finite && isFinite(q);
-    motion = addMotion(motion, q, old);
+    if (!pinned) motion = addMotion(motion, q, old);
     direction = safeNormalize(q - leader, direction);
     leaderOld = old;
     leader = q;
     if (i + 1u >= count) break;
   }
   if (count >= 2) { // d_{n+1} = 0
-    v[count - 1] = leaderVelocity(leader, leaderOld);
+    v[count - 1] = kPinned && count - 1u < strand.pinnedCount ? (leader - leaderOld) / dt
+                                                               : leaderVelocity(leader, leaderOld);
     finite = finite && isFinite(v[count - 1]);
   }
   return motion;

@@ -18,6 +18,7 @@
 // then resets the strand there and runs the substeps after it one at a time (dftlStep).
 
 struct Stage {
+  mat4 head;          // this substep's head transform (kPinned: where the pinned particles go)
   vec3 root;          // this substep's root in simulation space
   vec3 direction;     // the sweep's fallback direction: the root's growth direction, then the last segment's
   vec3 leader;        // settled position of the particle before the one in hand
@@ -32,6 +33,7 @@ struct Stage {
 
 Stage beginStage(uint stage, mat4 head, Strand strand) {
   Stage st;
+  st.head = head;
   st.root = rootPosition(head, strand);
   st.direction = rootGrowthDirection(head, strand);
   st.leader = st.root;
@@ -48,8 +50,8 @@ Stage beginStage(uint stage, mat4 head, Strand strand) {
 
 // One step of a stage: particle i (which may lie outside the strand while the pipeline fills and
 // drains; nothing it computes then is used) from its previous-substep position and rest length
-// (`before`) and velocity `v`. dftlStep's loop body, from the same pieces.
-void advanceStage(inout Stage st, uint stage, int i, int count, vec4 before, vec3 v) {
+// (`before`) and velocity `v`. dftlStep's loop body, from the same pieces, its pins included.
+void advanceStage(inout Stage st, uint stage, Strand strand, int i, int count, vec4 before, vec3 v) {
   float dt = frame.gravityDt.w;
   vec3 old = before.xyz;
   float len = before.w;
@@ -57,6 +59,10 @@ void advanceStage(inout Stage st, uint stage, int i, int count, vec4 before, vec
   vec3 q = settleParticle(st.leader, old, v, len, st.direction, stage, correction);
   vec3 velocity = leaderVelocity(st.leader, st.leaderOld) - frame.damping * correction / dt;
   if (i == count) velocity = leaderVelocity(st.leader, st.leaderOld); // d_{n+1} = 0
+  int pins = int(strand.pinnedCount);
+  bool pinned = kPinned && i >= 1 && i < pins && i < count;
+  if (pinned) q = pinnedPosition(st.head, strand.firstParticle + uint(clamp(i, 0, count - 1)));
+  if (kPinned && i >= 2 && i - 1 < pins) velocity = (st.leader - st.leaderOld) / dt; // particle i - 1 is pinned
   if (i == 0) {
     st.teleported = distance(st.root, old) > frame.guards.x;
     velocity = (st.root - old) / dt;
@@ -65,7 +71,7 @@ void advanceStage(inout Stage st, uint stage, int i, int count, vec4 before, vec
   if (i == 0 || (i >= 2 && i <= count)) st.finite = st.finite && isFinite(velocity);
   if (i >= 1 && i < count) {
     st.finite = st.finite && isFinite(q);
-    if (kStats) st.motion = addMotion(st.motion, q, old);
+    if (kStats && !pinned) st.motion = addMotion(st.motion, q, old);
     st.direction = safeNormalize(q - st.leader, st.direction);
     st.leaderOld = old;
     st.leader = q;
@@ -102,10 +108,10 @@ void sweepChunk(Strand strand, uint first, int n, uint base, bool firstChunk, bo
     }
     // Earlier stages first: each takes the velocity the stage before it settled in this step,
     // and the position it settled in the step before.
-    advanceStage(s0, 0, t, n, before, velocity);
-    if (kStages > 1) advanceStage(s1, 1, t - 1, n, s0.settledBefore, s0.velocity);
-    if (kStages > 2) advanceStage(s2, 2, t - 2, n, s1.settledBefore, s1.velocity);
-    if (kStages > 3) advanceStage(s3, 3, t - 3, n, s2.settledBefore, s2.velocity);
+    advanceStage(s0, 0, strand, t, n, before, velocity);
+    if (kStages > 1) advanceStage(s1, 1, strand, t - 1, n, s0.settledBefore, s0.velocity);
+    if (kStages > 2) advanceStage(s2, 2, strand, t - 2, n, s1.settledBefore, s1.velocity);
+    if (kStages > 3) advanceStage(s3, 3, strand, t - 3, n, s2.settledBefore, s2.velocity);
 
     // The result: what the last running stage settled (a select only in a chunk of fewer substeps).
     vec4 settled = running >= 4 ? s3.settled : running == 3 ? s2.settled : running == 2 ? s1.settled : s0.settled;

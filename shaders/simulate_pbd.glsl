@@ -68,9 +68,10 @@ vec3 relaxed(vec4 p, vec4 sum) { return sum.w > 0.0 ? p.xyz + frame.relaxation *
 
 // Writes particle j back at the end of its pass, pushed out of the spheres (the PBD solvers'
 // inequality constraints); the last pass sets its velocity from its realized motion and adds it
-// to `motion` (as dftlStep returns it). The root is not written: it stays where the substep put it.
+// to `motion` (as dftlStep returns it). The root and the other pinned particles (inverse mass 0,
+// kPinned) are not written: they stay where pbdStep put them.
 void settle(uint j, Held h, bool last, inout vec2 motion, inout bool finite) {
-  if (j == 0u) return;
+  if (j == 0u || (kPinned && h.x.w == 0.0)) return;
   vec3 p = pushOutOfSpheres(kSolver == kSolverPbdJacobi ? relaxed(h.x, h.sum) : h.x.xyz);
   x[j].xyz = p;
   if (last) {
@@ -122,12 +123,20 @@ void projectPass(uint count, bool first, bool last, inout vec2 motion, inout boo
 }
 
 // Returns what dftlStep returns. Each kind of pass (first, middle, last) is its own call with
-// constant flags, so that none carries another's memory traffic.
-vec2 pbdStep(uint count, vec3 root, out bool finite) {
+// constant flags, so that none carries another's memory traffic. The pinned particles go where
+// `head` puts them first, with their realized velocities, and the passes leave them there.
+vec2 pbdStep(mat4 head, Strand strand, uint count, vec3 root, out bool finite) {
   vec3 rootBefore = x[0].xyz;
   x[0].xyz = root; // a pinned root has w = 0; the passes never write it
   vec2 motion = vec2(0.0);
   finite = true;
+  for (uint i = 1u; kPinned && i < min(strand.pinnedCount, count); ++i) {
+    vec3 pinned = pinnedPosition(head, strand.firstParticle + i);
+    v[i] = (pinned - x[i].xyz) / frame.gravityDt.w;
+    x[i].xyz = pinned;
+    finite = finite && isFinite(v[i]);
+    if (i + 1u >= min(strand.pinnedCount, count)) break;
+  }
   if (kIterations == 1) {
     projectPass(count, true, true, motion, finite);
   } else {

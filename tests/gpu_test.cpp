@@ -26,7 +26,8 @@ using namespace test;
 // skipping wrong (12 mm off in frame 3) and every sphere is now taken in turn, the creases still
 // resolved (without them there too: 29.5 mm off); and with three spheres that overlap each other
 // (addSpherePit), where a crease can lie inside the third sphere (4.1 cm off without looking
-// past it, 1000 strands).
+// past it, 1000 strands). Every solver also runs with the first three particles of each strand
+// pinned (pinStrandPrefix, as a .tfx file may pin them), which ride with the swinging head.
 struct SolverCase {
   const char* name;
   hair::SolverMethod method;
@@ -36,17 +37,30 @@ struct SolverCase {
   uint32_t farSpheres = 0; // spheres that no strand reaches
   bool pit = false;        // addSpherePit: three spheres overlapping each other
   uint32_t strands = 128;  // the pit's case needs more for tips to fall into it within the 40 frames
+  uint32_t pinned = 1;     // particles pinned at the start of each strand
 };
 
-const SolverCase kSolverCases[] = {{"dftl", hair::SolverMethod::Dftl, 1, false},
-                                   {"dftl_four_colliders", hair::SolverMethod::Dftl, 1, false, true},
-                                   {"dftl_33_colliders", hair::SolverMethod::Dftl, 1, false, true, 29},
-                                   {"dftl_sphere_pit", hair::SolverMethod::Dftl, 1, false, false, 0, true, 1000},
-                                   {"ftl", hair::SolverMethod::Ftl, 1, false},
-                                   {"pbd_gauss_seidel", hair::SolverMethod::PbdGaussSeidel, 2, true},
-                                   {"pbd_jacobi", hair::SolverMethod::PbdJacobi, 4, false},
-                                   {"pbd_jacobi_bending", hair::SolverMethod::PbdJacobi, 1, true},
-                                   {"xpbd", hair::SolverMethod::Xpbd, 3, true}};
+const SolverCase kSolverCases[] = {
+    {"dftl", hair::SolverMethod::Dftl, 1, false},
+    {"dftl_four_colliders", hair::SolverMethod::Dftl, 1, false, true},
+    {"dftl_33_colliders", hair::SolverMethod::Dftl, 1, false, true, 29},
+    {"dftl_sphere_pit", hair::SolverMethod::Dftl, 1, false, false, 0, true, 1000},
+    {"ftl", hair::SolverMethod::Ftl, 1, false},
+    {"pbd_gauss_seidel", hair::SolverMethod::PbdGaussSeidel, 2, true},
+    {"pbd_jacobi", hair::SolverMethod::PbdJacobi, 4, false},
+    {"pbd_jacobi_bending", hair::SolverMethod::PbdJacobi, 1, true},
+    {"xpbd", hair::SolverMethod::Xpbd, 3, true},
+    {"dftl_pinned", hair::SolverMethod::Dftl, 1, false, true, 0, false, 128, 3},
+    {"pbd_gauss_seidel_pinned", hair::SolverMethod::PbdGaussSeidel, 2, true, false, 0, false, 128, 3},
+    {"pbd_jacobi_pinned", hair::SolverMethod::PbdJacobi, 4, false, false, 0, false, 128, 3},
+    {"xpbd_pinned", hair::SolverMethod::Xpbd, 3, true, false, 0, false, 128, 3}};
+
+hair::StrandSet pinnedCapSet(const hair::Scene& scene, uint32_t strands, uint32_t pinned) {
+  hair::StrandSet set = capSet(scene, strands);
+  for (uint32_t s = 0; s < set.strandCount(); ++s)
+    hair::pinStrandPrefix(set, s, pinned);
+  return set;
+}
 
 TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
   for (const SolverCase& solver : kSolverCases) {
@@ -59,7 +73,7 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
     if (solver.shoulders) addShoulders(scene);
     if (solver.pit) addSpherePit(scene);
     for (uint32_t i = 0; i < solver.farSpheres; ++i) scene.colliders.push_back({{10.0 + i, 10.0, 10.0}, 0.01});
-    hair::StrandSet set = capSet(scene, solver.strands);
+    hair::StrandSet set = pinnedCapSet(scene, solver.strands, solver.pinned);
     hair::Simulation simulation = simulationFor(context, scene, set);
     double worstPosition = 0.0, worstTangent = 0.0;
     for (uint64_t frame = 0; frame < 40; ++frame) {
@@ -91,15 +105,22 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
 // substeps (one chunk), 8 (two of 4), 5 (3 + 2: the last chunk part-full) and 9 (three of 3: a
 // middle chunk too), each also with a NaN put into one strand, which makes the first substep
 // reset it and the frame run the remaining substeps one at a time; 5 and 9 also with four colliders
-// (addShoulders), whose collision loop runs a different number of passes in each stage.
+// (addShoulders), whose collision loop runs a different number of passes in each stage; 4 and 5
+// also with the first three particles of each strand pinned.
 TEST_F(GpuTest, PipelinedSubstepsEqualTheSubstepsOneByOne) {
-  const std::pair<uint32_t, bool> cases[] = {{4u, false}, {8u, false}, {5u, false}, {9u, false}, {5u, true}, {9u, true}};
-  for (auto [substeps, shoulders] : cases)
+  struct Case {
+    uint32_t substeps;
+    bool shoulders;
+    uint32_t pinned;
+  };
+  const Case cases[] = {{4u, false, 1u}, {8u, false, 1u}, {5u, false, 1u}, {9u, false, 1u},
+                        {5u, true, 1u},  {9u, true, 1u},  {4u, false, 3u}, {5u, true, 3u}};
+  for (auto [substeps, shoulders, pinned] : cases)
     for (bool poison : {false, true}) {
       hair::Scene scene = hair::defaultScene();
       scene.solver.substeps = substeps;
       if (shoulders) addShoulders(scene);
-      hair::StrandSet set = capSet(scene, 64);
+      hair::StrandSet set = pinnedCapSet(scene, 64, pinned);
       hair::Simulation whole = simulationFor(context, scene, set, true), inTurn = simulationFor(context, scene, set, true);
       uint32_t differing = 0, nonFinite = 0;
       for (uint64_t frame = 0; frame < 12; ++frame) {
@@ -140,8 +161,56 @@ TEST_F(GpuTest, PipelinedSubstepsEqualTheSubstepsOneByOne) {
       }
       hair::destroySimulation(context, whole);
       hair::destroySimulation(context, inTurn);
-      EXPECT_EQ(differing, 0u) << substeps << " substeps, NaN " << poison << ", four colliders " << shoulders;
-      EXPECT_EQ(nonFinite, 0u) << substeps << " substeps, NaN " << poison << ", four colliders " << shoulders;
+      EXPECT_EQ(differing, 0u) << substeps << " substeps, NaN " << poison << ", four colliders " << shoulders
+                               << ", pinned " << pinned;
+      EXPECT_EQ(nonFinite, 0u) << substeps << " substeps, NaN " << poison << ", four colliders " << shoulders
+                               << ", pinned " << pinned;
+    }
+}
+
+// A strand's pinned particles (the root and, as a .tfx file may have them, the next ones) are where
+// each frame's last head transform puts their rest pose, with the head swinging, for DFTL and XPBD:
+// within 1e-6 m (measured on lavapipe: 1.5e-8 m, 30 frames). The first free particle stays at its
+// rest length from the last pinned one under DFTL (within 1e-5; measured 5e-7). Without the pins
+// the second and third particles swing away from their rest pose (measured: 47 mm DFTL, 70 mm
+// XPBD), so the property is the pins'.
+TEST_F(GpuTest, PinnedParticlesRideWithTheHead) {
+  for (hair::SolverMethod method : {hair::SolverMethod::Dftl, hair::SolverMethod::Xpbd})
+    for (uint32_t pinned : {3u, 1u}) {
+      hair::Scene scene = hair::defaultScene();
+      scene.solver.method = method;
+      hair::StrandSet set = pinnedCapSet(scene, 64, pinned);
+      hair::Simulation simulation = simulationFor(context, scene, set);
+      double worstPinned = 0.0, worstLength = 0.0, awayFromRest = 0.0;
+      for (uint64_t frame = 0; frame < 30; ++frame) {
+        std::vector<hair::StepInput> steps = hair::frameSteps(scene, frame);
+        stepOnGpu(context, simulation, steps);
+        std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
+        glm::dmat4 head = steps.back().headTransform;
+        for (const gpu::Strand& strand : set.strands) {
+          for (uint32_t i = 0; i < 3; ++i) {
+            uint32_t k = strand.firstParticle + i;
+            glm::dvec3 rest = glm::dvec3(head * glm::dvec4(glm::dvec3(set.restPose[k]), 1.0));
+            double& worst = i < pinned ? worstPinned : awayFromRest;
+            worst = std::max(worst, glm::length(glm::dvec3(positions[k]) - rest));
+          }
+          uint32_t free = strand.firstParticle + pinned;
+          double length = glm::length(glm::dvec3(positions[free]) - glm::dvec3(positions[free - 1]));
+          worstLength = std::max(worstLength, std::abs(length / set.restLengths[free] - 1.0));
+        }
+      }
+      hair::destroySimulation(context, simulation);
+      const char* name = method == hair::SolverMethod::Dftl ? "dftl" : "xpbd";
+      std::printf("%s, %u pinned: pinned particles off their rest pose by %.3g m at most, the next ones by %.3g m; "
+                  "first free segment's stretch %.3g\n",
+                  name, pinned, worstPinned, awayFromRest, worstLength);
+      EXPECT_LT(worstPinned, 1e-6) << name << ", " << pinned << " pinned";
+      if (method == hair::SolverMethod::Dftl) { // XPBD's segments stretch by their compliance
+        EXPECT_LT(worstLength, 1e-5) << name << ", " << pinned << " pinned";
+      }
+      if (pinned == 1) {
+        EXPECT_GT(awayFromRest, 1e-3) << name << ": the unpinned particles should swing";
+      }
     }
 }
 

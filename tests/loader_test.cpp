@@ -165,6 +165,15 @@ TEST(TfxLoader, NanAndInfinitePositions) {
   EXPECT_NE(tfxError(bytes, "inf.tfx").find("inf.tfx: strand 0, vertex 3: position (inf"), std::string::npos);
 }
 
+TEST(TfxLoader, NegativeAndNonFiniteInverseMasses) {
+  std::vector<uint8_t> bytes = tfxBytes(2, 4);
+  put(bytes, 160 + (1 * 4 + 3) * 16 + 12, -1.0f); // strand 1, vertex 3, w
+  EXPECT_EQ(tfxError(bytes, "negative.tfx"), "negative.tfx: strand 1, vertex 3: inverse mass (w) is negative");
+  bytes = tfxBytes(2, 4);
+  put(bytes, 160 + 2 * 16 + 12, std::numeric_limits<float>::quiet_NaN()); // strand 0, vertex 2, w
+  EXPECT_EQ(tfxError(bytes, "nan_w.tfx"), "nan_w.tfx: strand 0, vertex 2: inverse mass (w) is not finite");
+}
+
 TEST(TfxLoader, ZeroStrandsAndTooFewVertices) {
   std::vector<uint8_t> bytes = tfxBytes(2, 4);
   put<uint32_t>(bytes, 4, 0);

@@ -8,6 +8,7 @@
 #include "hair/scene_file.h"
 #include "hair/strand_files.h"
 
+#include <algorithm>
 #include <fstream>
 #include <tuple>
 
@@ -524,6 +525,61 @@ TEST(SceneAssets, StrandsGrowOverTheHeadMesh) {
   scene.strands.regionAxis = {0, -1, 0};
   EXPECT_FALSE(hair::loadSceneAssets(scene, assets, error));
   EXPECT_NE(error.find("strands.region: no head-mesh triangle faces within 10"), std::string::npos) << error;
+}
+
+// A .tfx file's pins (inverse mass w = 0): the root, whatever its w, and the vertices right after it
+// with w = 0 ride with the head (Strand::pinnedCount, w = 0 on the GPU), the rest keep their w;
+// only then does the plan build the simulation with the pins' code. A pin after a free vertex is
+// refused, naming the file, strand and vertex, and the command exits with status 2.
+TEST(SceneAssets, TfxPinsAreAPrefixOfEachStrand) {
+  std::string dir = STRANDS_TEST_OUTPUT_DIR, error;
+  hair::StrandFile file;
+  for (int s = 0; s < 3; ++s) {
+    std::vector<glm::dvec3> strand;
+    for (int v = 0; v < 5; ++v)
+      strand.push_back({0.01 * s, 0.2 - 0.01 * v, 0.0});
+    file.strands.push_back(strand);
+  }
+  file.inverseMasses = {{0, 0, 0, 1, 1}, {0, 1, 1, 1, 0.5f}, {1, 1, 1, 1, 1}};
+  ASSERT_TRUE(hair::writeTfx(dir + "/pins.tfx", file, error)) << error;
+  file.inverseMasses[1] = {0, 1, 0, 1, 1};
+  ASSERT_TRUE(hair::writeTfx(dir + "/pin_gap.tfx", file, error)) << error;
+  std::ofstream(dir + "/pins.json") << R"({"strands": {"source": "file", "file": "pins.tfx"}})";
+  std::ofstream(dir + "/pin_gap.json") << R"({"strands": {"source": "file", "file": "pin_gap.tfx"}})";
+
+  hair::Scene scene;
+  hair::SceneAssets assets;
+  ASSERT_TRUE(hair::loadScene(dir + "/pins.json", scene, error)) << error;
+  ASSERT_TRUE(hair::loadSceneAssets(scene, assets, error)) << error;
+  ASSERT_EQ(assets.strands.strandCount(), 3u);
+  std::vector<uint32_t> pinned;
+  std::vector<float> masses;
+  for (const gpu::Strand& strand : assets.strands.strands)
+    pinned.push_back(strand.pinnedCount);
+  for (const glm::vec4& p : assets.strands.positions)
+    masses.push_back(p.w);
+  EXPECT_EQ(pinned, (std::vector<uint32_t>{3, 1, 1}));
+  EXPECT_EQ(masses, (std::vector<float>{0, 0, 0, 1, 1, 0, 1, 1, 1, 0.5f, 0, 1, 1, 1, 1}));
+  hair::FramePlan plan = hair::makePlan(scene, assets.strands, assets.headMesh, 1);
+  ASSERT_TRUE(plan.pipeline("simulate"));
+  const auto& constants = plan.pipeline("simulate")->constants;
+  EXPECT_NE(std::find(constants.begin(), constants.end(), std::pair<std::string, uint32_t>{"pinned", 1}),
+            constants.end());
+  hair::SceneAssets rootsOnly;
+  ASSERT_TRUE(hair::loadSceneAssets(hair::defaultScene(), rootsOnly, error)) << error;
+  hair::FramePlan defaults = hair::makePlan(hair::defaultScene(), rootsOnly.strands, rootsOnly.headMesh, 1);
+  ASSERT_TRUE(defaults.pipeline("simulate"));
+  for (const auto& constant : defaults.pipeline("simulate")->constants)
+    EXPECT_NE(constant.first, "pinned");
+
+  ASSERT_TRUE(hair::loadScene(dir + "/pin_gap.json", scene, error)) << error;
+  EXPECT_FALSE(hair::loadSceneAssets(scene, assets, error));
+  std::string expected = dir + "/pin_gap.tfx: strand 1, vertex 2: pinned (inverse mass w = 0) after the free vertex "
+                               "1; a strand may pin only its root and the vertices right after it";
+  EXPECT_EQ(error, expected);
+  CommandResult result = runStrands("plan --scene '" + dir + "/pin_gap.json'");
+  EXPECT_EQ(result.status, 2) << result.output;
+  EXPECT_NE(result.output.find(expected), std::string::npos) << result.output;
 }
 
 // Errors found while the scene's assets load name the scene file too, and give numbers as a scene

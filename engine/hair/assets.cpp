@@ -54,17 +54,45 @@ bool growOverMesh(const Scene& scene, const Mesh& mesh, StrandSet& set, std::str
   return true;
 }
 
+// How many particles of a file's strand are pinned: the root, whatever its inverse mass, and the
+// vertices right after it with inverse mass 0 (.tfx; a .hair file has none, and its particles are
+// of unit mass). A pin after a free vertex is refused: follow-the-leader could not hold the free
+// vertex at its length from both neighbours, so every solver keeps pins to a prefix.
+bool pinnedPrefix(const std::string& path, const StrandFile& file, size_t strand, uint32_t& count, std::string& error) {
+  count = 1;
+  if (file.inverseMasses.empty()) return true;
+  const std::vector<float>& masses = file.inverseMasses[strand];
+  while (count < masses.size() && masses[count] == 0.0f)
+    ++count;
+  for (size_t vertex = count; vertex < masses.size(); ++vertex)
+    if (masses[vertex] == 0.0f) {
+      error = path + ": strand " + std::to_string(strand) + ", vertex " + std::to_string(vertex) +
+              ": pinned (inverse mass w = 0) after the free vertex " + std::to_string(count) +
+              "; a strand may pin only its root and the vertices right after it";
+      return false;
+    }
+  return true;
+}
+
 bool readStrandFile(const Scene& scene, StrandSet& set, std::string& error) {
   StrandFile file;
-  if (!loadStrandFile(resolvePath(scene, scene.strands.file), file, error)) return false;
+  std::string path = resolvePath(scene, scene.strands.file);
+  if (!loadStrandFile(path, file, error)) return false;
   glm::dmat4 place = transformMatrix(scene.strands.transform);
   glm::dmat4 head = simulationTransform(scene, 0.0);
   std::vector<glm::dvec3> points;
-  for (const std::vector<glm::dvec3>& strand : file.strands) {
+  for (size_t strand = 0; strand < file.strands.size(); ++strand) {
+    uint32_t pinned;
+    if (!pinnedPrefix(path, file, strand, pinned, error)) return false;
     points.clear();
-    for (const glm::dvec3& p : strand)
+    for (const glm::dvec3& p : file.strands[strand])
       points.push_back(glm::dvec3(place * glm::dvec4(p, 1.0)));
     addStrand(set, points, head);
+    uint32_t first = set.strands.back().firstParticle;
+    if (!file.inverseMasses.empty()) // PBD and XPBD weigh the free particles by it
+      for (size_t i = 0; i < points.size(); ++i)
+        set.positions[first + i].w = file.inverseMasses[strand][i];
+    pinStrandPrefix(set, set.strandCount() - 1, pinned);
   }
   return true;
 }

@@ -58,6 +58,7 @@ void planSimulation(FramePlan& plan, uint32_t creases) {
   if (plan.colliderCount > 0) constants.push_back({"collider_count", plan.colliderCount});
   if (!pbd && creases) constants.push_back({"creases", creases});
   constants.push_back({"max_particles", plan.maxParticlesPerStrand});
+  if (plan.maxPinnedPerStrand > 1) constants.push_back({"pinned", 1u}); // only such scenes pay for pins' code
   plan.pipelines.push_back({"simulate", {plan.colliderCount > 0 ? "simulate_colliders.comp" : "simulate.comp"}, constants});
   plan.passes.push_back({"simulation", {"simulate"}, 1, 0}); // every substep in one dispatch
 }
@@ -171,7 +172,8 @@ uint32_t specConstantId(const std::string& name) {
                                                   {"samples", gpu::kSpecSamples},
                                                   {"stages", gpu::kSpecStages},
                                                   {"chunked", gpu::kSpecChunked},
-                                                  {"creases", gpu::kSpecCreases}};
+                                                  {"creases", gpu::kSpecCreases},
+                                                  {"pinned", gpu::kSpecPinned}};
   for (const auto& [key, id] : ids)
     if (name == key) return id;
   std::fprintf(stderr, "specConstants: the plan names a specialization constant no shader has: %s\n", name.c_str());
@@ -197,6 +199,7 @@ FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& hea
   for (const gpu::Strand& strand : strands.strands) {
     plan.segmentCount += strand.particleCount > 0 ? strand.particleCount - 1 : 0;
     plan.maxParticlesPerStrand = std::max(plan.maxParticlesPerStrand, strand.particleCount);
+    plan.maxPinnedPerStrand = std::max(plan.maxPinnedPerStrand, strand.pinnedCount);
   }
   plan.simulate = sceneMoves(scene, strands);
   plan.substeps = plan.simulate ? effectiveSubsteps(scene.solver) : 0;

@@ -59,6 +59,7 @@ struct FramePlan {
   uint32_t loopPassLimit = 0;                 // the device's cap on an invocation's loop passes (vk::Context; 0: none)
   uint32_t strandCount = 0, particleCount = 0, segmentCount = 0, headIndexCount = 0;
   uint32_t maxParticlesPerStrand = 0; // the simulation holds a strand this long in each invocation
+  uint32_t maxPinnedPerStrand = 0;    // some strand pins more than its root where this is over 1
   std::vector<PassPlan> passes;
   std::vector<PipelinePlan> pipelines;
   std::vector<BufferPlan> buffers;

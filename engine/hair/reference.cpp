@@ -142,6 +142,11 @@ template <typename Real> struct CpuSolver {
     return p;
   }
 
+  // Where the step's head transform puts particle k of a pinned prefix: its rest pose on the head.
+  static vec3 pinnedPosition(const StrandSet& set, uint32_t k, const StepInput& in) {
+    return vec3(mat4(in.headTransform) * vec4(vec3(set.restPose[k]), 1.0));
+  }
+
   static void dftlStep(State& state, const StrandSet& set, const gpu::Strand& strand, const Step& step, vec3 root,
                        vec3 rootOld) {
     const StepInput& in = step.input;
@@ -168,15 +173,20 @@ template <typename Real> struct CpuSolver {
         if (q != before) mover = c;
       }
       if (step.creases) q = leaveCrease(leader, len, q, step.spheres, mover, step.creases);
+      if (i < strand.pinnedCount) q = pinnedPosition(set, k, in); // rides with the head, as the root
       if (i >= 2)
-        state.velocities[k - 1] =
-            Real(in.velocityDecay) * (leader - leaderOld) / dt - Real(in.damping) * correction / dt;
+        state.velocities[k - 1] = i - 1 < strand.pinnedCount ? (leader - leaderOld) / dt
+                                                             : Real(in.velocityDecay) * (leader - leaderOld) / dt -
+                                                                   Real(in.damping) * correction / dt;
       state.positions[k] = q;
       direction = safeNormalize(q - leader, direction);
       leaderOld = x;
       leader = q;
     }
-    if (count >= 2) state.velocities[first + count - 1] = Real(in.velocityDecay) * (leader - leaderOld) / dt;
+    if (count >= 2)
+      state.velocities[first + count - 1] = count - 1 < strand.pinnedCount
+                                                ? (leader - leaderOld) / dt
+                                                : Real(in.velocityDecay) * (leader - leaderOld) / dt;
   }
 
   static Real constraintStep(vec3 pa, vec3 pb, Real wa, Real wb, Real rest, Real compliance, Real& lambda, vec3& normal,
@@ -259,6 +269,10 @@ template <typename Real> struct CpuSolver {
       if (i == 0) continue;
       vec3 x = state.positions[k];
       previous[i] = x;
+      if (i < strand.pinnedCount) { // rides with the head, as the root; the passes leave it there (w = 0)
+        p[i] = pinnedPosition(set, k, in);
+        continue;
+      }
       vec3 predicted = w[i] > 0.0 ? x + dt * state.velocities[k] + dt * dt * vec3(in.gravity) : x;
       for (const Sphere& sphere : step.spheres)
         predicted = sweptSphere(x, predicted, sphere.centre, sphere.radius, in.guards);
@@ -271,13 +285,14 @@ template <typename Real> struct CpuSolver {
       else
         gaussSeidelPass(solve, in);
       p[0] = root;
-      for (uint32_t i = 1; i < count; ++i)
+      for (uint32_t i = std::max(strand.pinnedCount, 1u); i < count; ++i)
         p[i] = pushOutOfSpheres(p[i], step);
     }
     state.velocities[first] = (root - rootOld) / dt;
     state.positions[first] = root;
     for (uint32_t i = 1; i < count; ++i) {
-      state.velocities[first + i] = Real(in.velocityDecay) * (p[i] - previous[i]) / dt;
+      Real decay = i < strand.pinnedCount ? Real(1) : Real(in.velocityDecay);
+      state.velocities[first + i] = decay * (p[i] - previous[i]) / dt;
       state.positions[first + i] = p[i];
     }
   }

@@ -293,10 +293,10 @@ bool parseTfx(const uint8_t* data, size_t size, const std::string& name, StrandF
       const uint8_t* bytes = vertexBytes + 16 * (uint64_t(strand) * header.numVerticesPerStrand + vertex);
       if (!readPosition(bytes, strand, vertex, name, file.strands[strand][vertex], error)) return false;
       float inverseMass = readF32(bytes + 12);
-      if (!std::isfinite(inverseMass))
+      if (!std::isfinite(inverseMass) || inverseMass < 0.0f)
         return fail(error, name,
-                    "strand " + std::to_string(strand) + ", vertex " + std::to_string(vertex) +
-                        ": inverse mass (w) is not finite");
+                    "strand " + std::to_string(strand) + ", vertex " + std::to_string(vertex) + ": inverse mass (w) " +
+                        (inverseMass < 0.0f ? "is negative" : "is not finite"));
       file.inverseMasses[strand][vertex] = inverseMass;
     }
   }

@@ -1,6 +1,7 @@
 // Strand sets and the sphere-cap emitter.
 #include "strands.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace hair {
@@ -21,12 +22,22 @@ void addStrand(StrandSet& set, const std::vector<glm::dvec3>& points, const glm:
   for (size_t i = 1; i < points.size(); ++i) along[i] = total += glm::length(points[i] - points[i - 1]);
   for (size_t i = 0; i < points.size(); ++i) {
     glm::dvec3 world = glm::dvec3(headToWorld * glm::dvec4(points[i], 1.0));
-    set.positions.push_back(glm::vec4(glm::vec3(world), i == 0 ? 0.0f : 1.0f));
+    set.positions.push_back(glm::vec4(glm::vec3(world), 1.0f));
     set.restLengths.push_back(i == 0 ? 0.0f : float(along[i] - along[i - 1]));
     set.restPose.push_back(glm::vec4(glm::vec3(points[i]), 0.0f));
     set.attributes.push_back({strandIndex, total > 0 ? float(along[i] / total) : 0.0f});
   }
   set.strands.push_back(strand);
+  pinStrandPrefix(set, strandIndex, 1);
+}
+
+void pinStrandPrefix(StrandSet& set, uint32_t strand, uint32_t count) {
+  gpu::Strand& pinned = set.strands[strand];
+  pinned.pinnedCount = std::clamp(count, std::min(pinned.particleCount, 1u), pinned.particleCount);
+  for (uint32_t i = 0; i < pinned.particleCount; ++i) {
+    float& inverseMass = set.positions[pinned.firstParticle + i].w;
+    inverseMass = i < pinned.pinnedCount ? 0.0f : inverseMass > 0.0f ? inverseMass : 1.0f;
+  }
 }
 
 StrandSet growSphereCap(const StrandSettings& settings, double headRadiusMeters, const glm::dmat4& headToWorld) {
