@@ -30,7 +30,7 @@ SHARED_CONST kBindingTangents = 2;   // uint[particles]: unit tangent root to ti
 SHARED_CONST kBindingStrands = 3;    // Strand[strands]
 SHARED_CONST kBindingRestLengths = 4; // float[particles]: rest length of the segment ending here (texel buffer)
 SHARED_CONST kBindingColliders = 5;   // vec4[colliders]: xyz centre in head space, w radius (metres)
-SHARED_CONST kBindingRestPose = 6;    // vec4[particles]: rest position in head space (resets, bending)
+SHARED_CONST kBindingRestPose = 6; // vec4[particles]: rest position in head space (resets, bending, pins; texel buffer)
 SHARED_CONST kBindingHeadTransforms = 7; // mat4[substeps]: head to simulation space at each substep's end
 SHARED_CONST kBindingStats = 8;       // StrandStats[strands], diagnostics on
 // The positions and velocities again, as uniform texel buffers over the same memory, for the

@@ -22,7 +22,7 @@
 // twice: simulate.comp without collisions, simulate_colliders.comp with -DCOLLIDERS (a
 // specialization constant then sets the sphere count). Validation checks descriptors against the
 // unspecialized module, so a scene without colliders needs a module without the collider buffer;
-// the buffers only some passes use (rest pose, stats) are declared in every module and bound to a
+// the buffers only some passes use (stats) are declared in every module and bound to a
 // stand-in when the plan has no such buffer: specialization removes the code.
 #version 460
 #extension GL_GOOGLE_include_directive : require
@@ -42,12 +42,12 @@ layout(std430, binding = kBindingPositions) writeonly buffer Positions { vec4 po
 layout(std430, binding = kBindingVelocities) writeonly buffer Velocities { vec4 velocities[]; }; // read via velocitiesIn
 layout(std430, binding = kBindingTangents) writeonly buffer Tangents { uint tangents[]; }; // packUnitVector
 layout(std430, binding = kBindingStrands) readonly buffer Strands { Strand strands[]; };
-layout(std430, binding = kBindingRestPose) readonly buffer RestPose { vec4 restPose[]; };
 layout(std430, binding = kBindingHeadTransforms) readonly buffer HeadTransforms { mat4 headTransforms[]; };
 layout(std430, binding = kBindingStats) buffer Stats { StrandStats stats[]; }; // read: a frame's later dispatches
 layout(binding = kBindingPositionsIn) uniform samplerBuffer positionsIn;   // the positions, for reading
 layout(binding = kBindingVelocitiesIn) uniform samplerBuffer velocitiesIn; // the velocities, for reading
 layout(binding = kBindingRestLengths) uniform samplerBuffer restLengths;
+layout(binding = kBindingRestPose) uniform samplerBuffer restPoses; // head space
 #ifdef COLLIDERS // the simulate_colliders.comp variant; without it there is no collision code or buffer
 layout(constant_id = 1) const uint kColliderCount = 1; // kSpecColliderCount
 layout(constant_id = 12) const uint kCreases = 0u;     // kSpecCreases: 1 two spheres overlap, 2 three (dftlCreases)
@@ -156,8 +156,10 @@ vec3 pushOutOfSpheres(vec3 p) {
 // Where a substep's head transform `head` puts the strand's root, its growth direction there, and
 // the colliders (row `row` of spheres). Every path takes them from here.
 vec3 rootPosition(mat4 head, Strand strand) { return (head * vec4(strand.rootLocal.xyz, 1.0)).xyz; }
-// Particle `particle` (an index into the buffers) of a pinned prefix: its rest pose on the head.
-vec3 pinnedPosition(mat4 head, uint particle) { return (head * vec4(restPose[particle].xyz, 1.0)).xyz; }
+// Particle `particle`'s rest pose (head space), and where `head` puts it: a pinned particle's place,
+// and every particle's in a reset.
+vec3 restPose(uint particle) { return texelFetch(restPoses, int(particle)).xyz; }
+vec3 restPoseOnHead(mat4 head, uint particle) { return (head * vec4(restPose(particle), 1.0)).xyz; }
 vec3 rootGrowthDirection(mat4 head, Strand strand) {
   return safeNormalize(mat3(head) * strand.directionLocal.xyz, vec3(0.0, -1.0, 0.0));
 }
@@ -238,7 +240,7 @@ void main() {
     }
     if (kBending)
       for (uint i = 2; i < count; ++i) {
-        bendRest[i] = distance(restPose[first + i].xyz, restPose[first + i - 2].xyz);
+        bendRest[i] = distance(restPose(first + i), restPose(first + i - 2));
         if (i + 1u >= count) break;
       }
   }

@@ -183,7 +183,7 @@ vec2 dftlStep(mat4 head, Strand strand, uint count, vec3 root, vec3 direction, o
     vec3 correction; // d_i
     vec3 q = settleParticle(leader, old, v[i], restLength[i], direction, 0, correction);
     bool pinned = kPinned && i < strand.pinnedCount;
-    if (pinned) q = pinnedPosition(head, strand.firstParticle + i);
+    if (pinned) q = restPoseOnHead(head, strand.firstParticle + i);
     if (i >= 2) {
       v[i - 1] = kPinned && i - 1u < strand.pinnedCount ? (leader - leaderOld) / dt
                                                          : leaderVelocity(leader, leaderOld) - frame.damping * correction / dt;

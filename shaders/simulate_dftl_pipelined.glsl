@@ -61,7 +61,7 @@ void advanceStage(inout Stage st, uint stage, Strand strand, int i, int count, v
   if (i == count) velocity = leaderVelocity(st.leader, st.leaderOld); // d_{n+1} = 0
   int pins = int(strand.pinnedCount);
   bool pinned = kPinned && i >= 1 && i < pins && i < count;
-  if (pinned) q = pinnedPosition(st.head, strand.firstParticle + uint(clamp(i, 0, count - 1)));
+  if (pinned) q = restPoseOnHead(st.head, strand.firstParticle + uint(clamp(i, 0, count - 1)));
   if (kPinned && i >= 2 && i - 1 < pins) velocity = (st.leader - st.leaderOld) / dt; // particle i - 1 is pinned
   if (i == 0) {
     st.teleported = distance(st.root, old) > frame.guards.x;

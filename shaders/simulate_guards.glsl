@@ -3,7 +3,7 @@
 // Puts the strand back to its rest pose on the head, at rest.
 void resetToRestPose(uint first, uint count, mat4 head) {
   for (uint i = 0; i < count; ++i) {
-    x[i].xyz = (head * vec4(restPose[first + i].xyz, 1.0)).xyz;
+    x[i].xyz = restPoseOnHead(head, first + i);
     v[i] = vec3(0.0);
     if (i + 1u >= count) break;
   }

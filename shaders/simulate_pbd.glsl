@@ -131,7 +131,7 @@ vec2 pbdStep(mat4 head, Strand strand, uint count, vec3 root, out bool finite) {
   vec2 motion = vec2(0.0);
   finite = true;
   for (uint i = 1u; kPinned && i < min(strand.pinnedCount, count); ++i) {
-    vec3 pinned = pinnedPosition(head, strand.firstParticle + i);
+    vec3 pinned = restPoseOnHead(head, strand.firstParticle + i);
     v[i] = (pinned - x[i].xyz) / frame.gravityDt.w;
     x[i].xyz = pinned;
     finite = finite && isFinite(v[i]);

@@ -35,11 +35,11 @@ vk::Buffer planBuffer(const vk::Context& context, const FramePlan& plan, const c
 void createPipeline(const vk::Context& context, const FramePlan& plan, Simulation& simulation) {
   VkShaderStageFlags compute = VK_SHADER_STAGE_COMPUTE_BIT;
   std::vector<vk::DescriptorBinding> bindings;
-  for (uint32_t binding :
-       {gpu::kBindingPositions, gpu::kBindingVelocities, gpu::kBindingTangents, gpu::kBindingStrands,
-        gpu::kBindingRestPose, gpu::kBindingHeadTransforms, gpu::kBindingStats, gpu::kBindingLoopProbe})
+  for (uint32_t binding : {gpu::kBindingPositions, gpu::kBindingVelocities, gpu::kBindingTangents, gpu::kBindingStrands,
+                           gpu::kBindingHeadTransforms, gpu::kBindingStats, gpu::kBindingLoopProbe})
     bindings.push_back({binding, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute});
-  for (uint32_t binding : {gpu::kBindingPositionsIn, gpu::kBindingVelocitiesIn, gpu::kBindingRestLengths})
+  for (uint32_t binding :
+       {gpu::kBindingPositionsIn, gpu::kBindingVelocitiesIn, gpu::kBindingRestLengths, gpu::kBindingRestPose})
     bindings.push_back({binding, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, compute});
   if (plan.colliderCount > 0) bindings.push_back({gpu::kBindingColliders, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute});
   simulation.setLayout = vk::createPushDescriptorLayout(context, bindings);
@@ -186,6 +186,7 @@ Simulation createSimulation(const vk::Context& context, const FramePlan& plan, c
     simulation.positionsView = vk::createTexelView(context, simulation.positions, VK_FORMAT_R32G32B32A32_SFLOAT);
     simulation.velocitiesView = vk::createTexelView(context, simulation.velocities, VK_FORMAT_R32G32B32A32_SFLOAT);
     simulation.restLengthsView = vk::createTexelView(context, simulation.restLengths, VK_FORMAT_R32_SFLOAT);
+    simulation.restPoseView = vk::createTexelView(context, simulation.restPose, VK_FORMAT_R32G32B32A32_SFLOAT);
     simulation.loopProbe = createLoopProbe(context);
     createPipeline(context, plan, simulation);
   }
@@ -194,7 +195,8 @@ Simulation createSimulation(const vk::Context& context, const FramePlan& plan, c
 
 void destroySimulation(const vk::Context& context, Simulation& simulation) {
   vkDestroyPipeline(context.device, simulation.pipeline, nullptr);
-  for (VkBufferView view : {simulation.positionsView, simulation.velocitiesView, simulation.restLengthsView})
+  for (VkBufferView view :
+       {simulation.positionsView, simulation.velocitiesView, simulation.restLengthsView, simulation.restPoseView})
     vkDestroyBufferView(context.device, view, nullptr);
   vkDestroyPipelineLayout(context.device, simulation.layout, nullptr);
   vkDestroyDescriptorSetLayout(context.device, simulation.setLayout, nullptr);
@@ -256,21 +258,23 @@ void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Sim
   auto info = [&](const vk::Buffer& buffer) {
     return VkDescriptorBufferInfo{buffer.buffer ? buffer.buffer : simulation.positions.buffer, 0, VK_WHOLE_SIZE};
   };
-  VkDescriptorBufferInfo buffers[] = {
-      info(simulation.positions), info(simulation.velocities), info(simulation.tangents),
-      info(simulation.strands),   info(simulation.restPose),   info(simulation.headTransforms),
-      info(simulation.stats),     info(simulation.loopProbe),  info(simulation.colliders)};
-  uint32_t bindings[] = {gpu::kBindingPositions, gpu::kBindingVelocities, gpu::kBindingTangents,
-                         gpu::kBindingStrands,   gpu::kBindingRestPose,   gpu::kBindingHeadTransforms,
-                         gpu::kBindingStats,     gpu::kBindingLoopProbe,  gpu::kBindingColliders};
-  uint32_t bufferCount = simulation.colliders.buffer ? 9 : 8;
+  VkDescriptorBufferInfo buffers[] = {info(simulation.positions),      info(simulation.velocities),
+                                      info(simulation.tangents),       info(simulation.strands),
+                                      info(simulation.headTransforms), info(simulation.stats),
+                                      info(simulation.loopProbe),      info(simulation.colliders)};
+  uint32_t bindings[] = {gpu::kBindingPositions, gpu::kBindingVelocities,     gpu::kBindingTangents,
+                         gpu::kBindingStrands,   gpu::kBindingHeadTransforms, gpu::kBindingStats,
+                         gpu::kBindingLoopProbe, gpu::kBindingColliders};
+  uint32_t bufferCount = simulation.colliders.buffer ? 8 : 7;
   VkWriteDescriptorSet writes[12];
   for (uint32_t i = 0; i < bufferCount; ++i)
     writes[i] = vk::storageBufferWrite(bindings[i], &buffers[i]);
-  VkBufferView views[] = {simulation.positionsView, simulation.velocitiesView, simulation.restLengthsView};
-  uint32_t viewBindings[] = {gpu::kBindingPositionsIn, gpu::kBindingVelocitiesIn, gpu::kBindingRestLengths};
+  VkBufferView views[] = {simulation.positionsView, simulation.velocitiesView, simulation.restLengthsView,
+                          simulation.restPoseView};
+  uint32_t viewBindings[] = {gpu::kBindingPositionsIn, gpu::kBindingVelocitiesIn, gpu::kBindingRestLengths,
+                             gpu::kBindingRestPose};
   uint32_t writeCount = bufferCount;
-  for (uint32_t i = 0; i < 3; ++i)
+  for (uint32_t i = 0; i < 4; ++i)
     writes[writeCount++] = vk::uniformTexelBufferWrite(viewBindings[i], &views[i]);
   context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, simulation.layout, 0, writeCount, writes);
   // One dispatch for the whole frame, in which each invocation steps its strand through every

@@ -24,7 +24,8 @@ struct Simulation {
   vk::Buffer stats; // diagnostics
   vk::Buffer loopProbe; // createLoopProbe's, where the device caps an invocation's loop passes
   // Texel views the simulation reads through (shared.h: kBindingPositionsIn and the rest lengths).
-  VkBufferView positionsView = VK_NULL_HANDLE, velocitiesView = VK_NULL_HANDLE, restLengthsView = VK_NULL_HANDLE;
+  VkBufferView positionsView = VK_NULL_HANDLE, velocitiesView = VK_NULL_HANDLE, restLengthsView = VK_NULL_HANDLE,
+               restPoseView = VK_NULL_HANDLE;
   VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
   VkPipelineLayout layout = VK_NULL_HANDLE;
   VkPipeline pipeline = VK_NULL_HANDLE;
