@@ -153,13 +153,14 @@ vec3 pushOutOfSpheres(vec3 p) {
   return p;
 }
 
-// Where a substep's head transform `head` puts the strand's root, its growth direction there, and
-// the colliders (row `row` of spheres). Every path takes them from here.
-vec3 rootPosition(mat4 head, Strand strand) { return (head * vec4(strand.rootLocal.xyz, 1.0)).xyz; }
 // Particle `particle`'s rest pose (head space), and where `head` puts it: a pinned particle's place,
 // and every particle's in a reset.
 vec3 restPose(uint particle) { return texelFetch(restPoses, int(particle)).xyz; }
 vec3 restPoseOnHead(mat4 head, uint particle) { return (head * vec4(restPose(particle), 1.0)).xyz; }
+
+// Where a substep's head transform `head` puts the strand's root, its growth direction there, and
+// the colliders (row `row` of spheres). Every path takes them from here.
+vec3 rootPosition(mat4 head, Strand strand) { return (head * vec4(strand.rootLocal.xyz, 1.0)).xyz; }
 vec3 rootGrowthDirection(mat4 head, Strand strand) {
   return safeNormalize(mat3(head) * strand.directionLocal.xyz, vec3(0.0, -1.0, 0.0));
 }

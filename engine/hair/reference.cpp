@@ -142,8 +142,9 @@ template <typename Real> struct CpuSolver {
     return p;
   }
 
-  // Where the step's head transform puts particle k of a pinned prefix: its rest pose on the head.
-  static vec3 pinnedPosition(const StrandSet& set, uint32_t k, const StepInput& in) {
+  // Where the step's head transform puts particle k's rest pose: a pinned particle's place, and
+  // every particle's in a reset (simulate.comp.glsl's restPoseOnHead).
+  static vec3 restPoseOnHead(const StrandSet& set, uint32_t k, const StepInput& in) {
     return vec3(mat4(in.headTransform) * vec4(vec3(set.restPose[k]), 1.0));
   }
 
@@ -173,7 +174,7 @@ template <typename Real> struct CpuSolver {
         if (q != before) mover = c;
       }
       if (step.creases) q = leaveCrease(leader, len, q, step.spheres, mover, step.creases);
-      if (i < strand.pinnedCount) q = pinnedPosition(set, k, in); // rides with the head, as the root
+      if (i < strand.pinnedCount) q = restPoseOnHead(set, k, in); // rides with the head, as the root
       if (i >= 2)
         state.velocities[k - 1] = i - 1 < strand.pinnedCount ? (leader - leaderOld) / dt
                                                              : Real(in.velocityDecay) * (leader - leaderOld) / dt -
@@ -270,7 +271,7 @@ template <typename Real> struct CpuSolver {
       vec3 x = state.positions[k];
       previous[i] = x;
       if (i < strand.pinnedCount) { // rides with the head, as the root; the passes leave it there (w = 0)
-        p[i] = pinnedPosition(set, k, in);
+        p[i] = restPoseOnHead(set, k, in);
         continue;
       }
       vec3 predicted = w[i] > 0.0 ? x + dt * state.velocities[k] + dt * dt * vec3(in.gravity) : x;
@@ -301,7 +302,7 @@ template <typename Real> struct CpuSolver {
                               uint32_t& resets) {
     for (uint32_t i = 0; i < strand.particleCount; ++i) {
       uint32_t k = strand.firstParticle + i;
-      state.positions[k] = vec3(mat4(in.headTransform) * vec4(vec3(set.restPose[k]), 1.0));
+      state.positions[k] = restPoseOnHead(set, k, in);
       state.velocities[k] = vec3(0.0);
     }
     ++resets;
