@@ -70,6 +70,14 @@ uint sphereHolding(vec3 q, uint row, uint a, uint b, out vec4 holder) {
   return found;
 }
 
+// Takes `candidate` for `settled` when it is free and nearer to q than the nearest so far.
+void keepNearestFree(vec3 candidate, bool free, vec3 q, inout vec3 settled, inout float nearest) {
+  float distance = dot(candidate - q, candidate - q);
+  bool better = free && distance < nearest;
+  settled = better ? candidate : settled;
+  nearest = better ? distance : nearest;
+}
+
 // Where two spheres overlap, the push out of the later one (`mover`, the last that moved q, and
 // `pusher`, that sphere) can leave q inside an earlier one: q then goes to where both surfaces meet
 // at its segment's length (the nearer of creasePoints). Where three overlap each other (kCreases
@@ -86,18 +94,25 @@ vec3 leaveCrease(vec3 leader, float len, vec3 q, uint row, uint mover, vec4 push
     bool trapped = sphereHolding(crease.nearer, row, held, mover, third) < kColliderCount;
     Crease withInside = creasePoints(leader, len, third, inside, q);
     Crease withPusher = creasePoints(leader, len, third, pusher, q);
-    vec3 candidate[5] = vec3[5](crease.farther, withInside.nearer, withInside.farther, withPusher.nearer,
-                                withPusher.farther);
-    bool free[5] = bool[5](trapped, trapped, trapped, trapped, trapped);
-    for (uint c = 0u; c < kColliderCount; ++c)
-      for (int n = 0; n < 5; ++n) free[n] = free[n] && !sphereHolds(spheres[row][c], candidate[n]); // unrolled
-    float nearest = 3.0e38;
-    for (int n = 0; n < 5; ++n) {
-      float distance = dot(candidate[n] - q, candidate[n] - q);
-      bool better = free[n] && distance < nearest;
-      settled = better ? candidate[n] : settled;
-      nearest = better ? distance : nearest;
+    // The five candidates in variables, not an array: lavapipe kept the array in memory, read and
+    // written one lane at a time, which was most of this search's cost.
+    vec3 c0 = crease.farther, c1 = withInside.nearer, c2 = withInside.farther, c3 = withPusher.nearer,
+         c4 = withPusher.farther;
+    bool f0 = trapped, f1 = trapped, f2 = trapped, f3 = trapped, f4 = trapped; // free: inside no sphere
+    for (uint c = 0u; c < kColliderCount; ++c) {
+      vec4 sphere = spheres[row][c];
+      f0 = f0 && !sphereHolds(sphere, c0);
+      f1 = f1 && !sphereHolds(sphere, c1);
+      f2 = f2 && !sphereHolds(sphere, c2);
+      f3 = f3 && !sphereHolds(sphere, c3);
+      f4 = f4 && !sphereHolds(sphere, c4);
     }
+    float nearest = 3.0e38;
+    keepNearestFree(c0, f0, q, settled, nearest);
+    keepNearestFree(c1, f1, q, settled, nearest);
+    keepNearestFree(c2, f2, q, settled, nearest);
+    keepNearestFree(c3, f3, q, settled, nearest);
+    keepNearestFree(c4, f4, q, settled, nearest);
   }
   return held < kColliderCount && mover < kColliderCount ? settled : q;
 }
