@@ -95,7 +95,7 @@ vec3 leaveCrease(vec3 leader, float len, vec3 q, uint row, uint mover, vec4 push
     Crease withInside = creasePoints(leader, len, third, inside, q);
     Crease withPusher = creasePoints(leader, len, third, pusher, q);
     // The five candidates in variables, not an array: lavapipe kept the array in memory, read and
-    // written one lane at a time, which was most of this search's cost.
+    // written one lane at a time (about a sixth of this search's cost on one thread).
     vec3 c0 = crease.farther, c1 = withInside.nearer, c2 = withInside.farther, c3 = withPusher.nearer,
          c4 = withPusher.farther;
     bool f0 = trapped, f1 = trapped, f2 = trapped, f3 = trapped, f4 = trapped; // free: inside no sphere
