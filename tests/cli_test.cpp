@@ -72,6 +72,11 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
   expectUsageError("render --gravity 0,0,0,", "strands render: --gravity: must be three numbers x,y,z (got '0,0,0,')");
   expectUsageError("render --gravity ,0,0", "strands render: --gravity: component 1 must be a finite number (got '')");
   expectUsageError("render --particles 1", "strands render: --particles: must be an integer from 2 to 4096 (got '1')");
+  expectUsageError("render --pinned 0", "strands render: --pinned: must be an integer from 1 to 4096 (got '0')");
+  expectUsageError("plan --scene '" STRANDS_SCENE_DIR "/sintel.json' --pinned 2",
+                   "strands plan: --pinned: the scene is static (solver.simulate is false)");
+  expectUsageError("plan --particles 8 --pinned 9",
+                   "strands plan: --pinned, --particles: 9 pinned particles is more than the 8 particles of a strand");
   expectUsageError("render --strands 40000000 --particles 16",
                    "strands render: --strands x --particles: 640000000 particles is more than the limit");
   expectUsageError("render --device 99 --frames 1", "strands render: --device: no device 99");

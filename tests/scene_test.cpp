@@ -89,6 +89,10 @@ TEST(SceneFile, BadScenesGetOneClearError) {
             "scene.json: animation.keyframes: needs at least one keyframe when animation.type is \"keyframes\"");
   EXPECT_EQ(parseError("{\"strands\": {\"count\": 5000000, \"particles\": 64}}"),
             "scene.json: strands.count: 320000000 particles (count x particles) is more than the limit of 67108864");
+  EXPECT_EQ(parseError("{\"strands\": {\"pinned\": 0}}"),
+            "scene.json: strands.pinned: must be an integer from 1 to 4096 (got 0)");
+  EXPECT_EQ(parseError("{\"strands\": {\"pinned\": 17}}"),
+            "scene.json: strands.pinned: must be at most strands.particles (16) (got 17)");
   EXPECT_EQ(parseError("{\"output\": {\"msaa\": 3}}"), "scene.json: output.msaa: must be 1, 2, 4 or 8 (got 3)");
   EXPECT_EQ(
       parseError("{\"output\": {\"expansion\": \"mesh\"}}"),
@@ -571,6 +575,24 @@ TEST(SceneAssets, TfxPinsAreAPrefixOfEachStrand) {
   ASSERT_TRUE(defaults.pipeline("simulate"));
   for (const auto& constant : defaults.pipeline("simulate")->constants)
     EXPECT_NE(constant.first, "pinned");
+
+  // strands.pinned: the cap's strands pin that many; a file's at least that many, more where it pins more.
+  hair::Scene capScene = hair::defaultScene();
+  capScene.strands.count = 10;
+  capScene.strands.pinned = 4;
+  hair::SceneAssets cap;
+  ASSERT_TRUE(hair::loadSceneAssets(capScene, cap, error)) << error;
+  for (const gpu::Strand& strand : cap.strands.strands) {
+    EXPECT_EQ(strand.pinnedCount, 4u);
+    EXPECT_EQ(cap.strands.positions[strand.firstParticle + 3].w, 0.0f);
+    EXPECT_EQ(cap.strands.positions[strand.firstParticle + 4].w, 1.0f);
+  }
+  scene.strands.pinned = 2;
+  ASSERT_TRUE(hair::loadSceneAssets(scene, assets, error)) << error;
+  pinned.clear();
+  for (const gpu::Strand& strand : assets.strands.strands)
+    pinned.push_back(strand.pinnedCount);
+  EXPECT_EQ(pinned, (std::vector<uint32_t>{3, 2, 2}));
 
   ASSERT_TRUE(hair::loadScene(dir + "/pin_gap.json", scene, error)) << error;
   EXPECT_FALSE(hair::loadSceneAssets(scene, assets, error));

@@ -3,6 +3,7 @@
 
 #include "strand_files.h"
 
+#include <algorithm>
 #include <charconv>
 
 namespace hair {
@@ -50,16 +51,19 @@ bool growOverMesh(const Scene& scene, const Mesh& mesh, StrandSet& set, std::str
     for (uint32_t i = 0; i < points.size(); ++i)
       points[i] = root.position + root.normal * (segment * i);
     addStrand(set, points, head);
+    pinStrandPrefix(set, set.strandCount() - 1, settings.pinned);
   }
   return true;
 }
 
-// How many particles of a file's strand are pinned: the root, whatever its inverse mass, and the
-// vertices right after it with inverse mass 0 (.tfx; a .hair file has none, and its particles are
-// of unit mass). A pin after a free vertex is refused: follow-the-leader could not hold the free
-// vertex at its length from both neighbours, so every solver keeps pins to a prefix.
-bool pinnedPrefix(const std::string& path, const StrandFile& file, size_t strand, uint32_t& count, std::string& error) {
-  count = 1;
+// How many particles of a file's strand are pinned: the scene's strands.pinned (the root at least,
+// whatever its inverse mass), and the vertices right after those with inverse mass 0 (.tfx; a .hair
+// file has none, and its particles are of unit mass). A pin after a free vertex is refused:
+// follow-the-leader could not hold the free vertex at its length from both neighbours, so every
+// solver keeps pins to a prefix.
+bool pinnedPrefix(const std::string& path, const StrandFile& file, size_t strand, uint32_t atLeast, uint32_t& count,
+                  std::string& error) {
+  count = std::max<uint32_t>(atLeast, 1);
   if (file.inverseMasses.empty()) return true;
   const std::vector<float>& masses = file.inverseMasses[strand];
   while (count < masses.size() && masses[count] == 0.0f)
@@ -83,7 +87,7 @@ bool readStrandFile(const Scene& scene, StrandSet& set, std::string& error) {
   std::vector<glm::dvec3> points;
   for (size_t strand = 0; strand < file.strands.size(); ++strand) {
     uint32_t pinned;
-    if (!pinnedPrefix(path, file, strand, pinned, error)) return false;
+    if (!pinnedPrefix(path, file, strand, scene.strands.pinned, pinned, error)) return false;
     points.clear();
     for (const glm::dvec3& p : file.strands[strand])
       points.push_back(glm::dvec3(place * glm::dvec4(p, 1.0)));

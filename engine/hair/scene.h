@@ -31,6 +31,10 @@ struct StrandSettings {
   glm::dvec3 regionAxis = {0.0, 0.45, -0.89}; // back from the crown, leaving the face
   double regionAngleDegrees = 72.0;
   uint32_t seed = 1; // mesh emitter
+  // Particles pinned at each strand's root end, the root included: they ride with the head at their
+  // rest pose (1: the root alone). With a file source, at least this many (a strand shorter than that
+  // is pinned whole), more where a .tfx file pins more.
+  uint32_t pinned = 1;
   // File source (.tfx or .hair), placed in head space by `transform` (e.g. scale 0.01 for cm).
   std::string file;
   Transform transform;

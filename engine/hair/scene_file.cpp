@@ -232,12 +232,16 @@ void readStrands(Reader& r, StrandSettings& strands) {
   r.vec3("region_axis", strands.regionAxis, -1e4, 1e4, true);
   r.number("region_angle_degrees", strands.regionAngleDegrees, 0.0, 180.0, true);
   r.count("seed", strands.seed, 0, 0xFFFFFFFFu);
+  r.count("pinned", strands.pinned, 1, 4096);
   r.string("file", strands.file);
   r.object("transform", [&](Reader& t) { readTransform(t, strands.transform); });
   if (r.ok() && strands.source == StrandSource::File && strands.file.empty())
     r.fail("file", "is required when strands.source is \"file\"");
   if (r.ok() && strands.source != StrandSource::File && r.has("file"))
     r.fail("file", "is only read when strands.source is \"file\"");
+  if (r.ok() && strands.source != StrandSource::File && strands.pinned > strands.particlesPerStrand)
+    r.fail("pinned", "must be at most strands.particles (" + std::to_string(strands.particlesPerStrand) + ") (got " +
+                         std::to_string(strands.pinned) + ")");
   if (r.ok() && uint64_t(strands.count) * strands.particlesPerStrand > kMaxParticles)
     r.fail("count", std::to_string(uint64_t(strands.count) * strands.particlesPerStrand) +
                         " particles (count x particles) is more than the limit of " + std::to_string(kMaxParticles));
@@ -372,6 +376,7 @@ json strandsJson(const StrandSettings& s) {
             {"region_axis", vec(s.regionAxis)},
             {"region_angle_degrees", s.regionAngleDegrees},
             {"seed", s.seed},
+            {"pinned", s.pinned},
             {"transform", transformJson(s.transform)}};
   if (s.source == StrandSource::File) j["file"] = s.file;
   return j;

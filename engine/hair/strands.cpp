@@ -60,6 +60,7 @@ StrandSet growSphereCap(const StrandSettings& settings, double headRadiusMeters,
     for (uint32_t i = 0; i < particles; ++i)
       points[i] = normal * (headRadiusMeters + segment * i);
     addStrand(set, points, headToWorld);
+    pinStrandPrefix(set, s, settings.pinned);
   }
   return set;
 }
