@@ -27,7 +27,7 @@ using namespace test;
 // resolved (without them there too: 29.5 mm off); and with three spheres that overlap each other
 // (addSpherePit), where a crease can lie inside the third sphere (4.1 cm off without looking
 // past it, 1000 strands). Every solver also runs with the first three particles of each strand
-// pinned (pinStrandPrefix, as a .tfx file may pin them), which ride with the swinging head.
+// pinned (strands.pinned, as a .tfx file may pin them), which ride with the swinging head.
 struct SolverCase {
   const char* name;
   hair::SolverMethod method;
@@ -55,13 +55,6 @@ const SolverCase kSolverCases[] = {
     {"pbd_jacobi_pinned", hair::SolverMethod::PbdJacobi, 4, false, false, 0, false, 128, 3},
     {"xpbd_pinned", hair::SolverMethod::Xpbd, 3, true, false, 0, false, 128, 3}};
 
-hair::StrandSet pinnedCapSet(const hair::Scene& scene, uint32_t strands, uint32_t pinned) {
-  hair::StrandSet set = capSet(scene, strands);
-  for (uint32_t s = 0; s < set.strandCount(); ++s)
-    hair::pinStrandPrefix(set, s, pinned);
-  return set;
-}
-
 TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
   for (const SolverCase& solver : kSolverCases) {
     hair::Scene scene = hair::defaultScene();
@@ -73,7 +66,8 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
     if (solver.shoulders) addShoulders(scene);
     if (solver.pit) addSpherePit(scene);
     for (uint32_t i = 0; i < solver.farSpheres; ++i) scene.colliders.push_back({{10.0 + i, 10.0, 10.0}, 0.01});
-    hair::StrandSet set = pinnedCapSet(scene, solver.strands, solver.pinned);
+    scene.strands.pinned = solver.pinned;
+    hair::StrandSet set = capSet(scene, solver.strands);
     hair::Simulation simulation = simulationFor(context, scene, set);
     double worstPosition = 0.0, worstTangent = 0.0;
     for (uint64_t frame = 0; frame < 40; ++frame) {
@@ -120,7 +114,8 @@ TEST_F(GpuTest, PipelinedSubstepsEqualTheSubstepsOneByOne) {
       hair::Scene scene = hair::defaultScene();
       scene.solver.substeps = substeps;
       if (shoulders) addShoulders(scene);
-      hair::StrandSet set = pinnedCapSet(scene, 64, pinned);
+      scene.strands.pinned = pinned;
+      hair::StrandSet set = capSet(scene, 64);
       hair::Simulation whole = simulationFor(context, scene, set, true), inTurn = simulationFor(context, scene, set, true);
       uint32_t differing = 0, nonFinite = 0;
       for (uint64_t frame = 0; frame < 12; ++frame) {
@@ -179,7 +174,8 @@ TEST_F(GpuTest, PinnedParticlesRideWithTheHead) {
     for (uint32_t pinned : {3u, 1u}) {
       hair::Scene scene = hair::defaultScene();
       scene.solver.method = method;
-      hair::StrandSet set = pinnedCapSet(scene, 64, pinned);
+      scene.strands.pinned = pinned;
+      hair::StrandSet set = capSet(scene, 64);
       hair::Simulation simulation = simulationFor(context, scene, set);
       double worstPinned = 0.0, worstLength = 0.0, awayFromRest = 0.0;
       for (uint64_t frame = 0; frame < 30; ++frame) {
@@ -205,7 +201,7 @@ TEST_F(GpuTest, PinnedParticlesRideWithTheHead) {
                   "first free segment's stretch %.3g\n",
                   name, pinned, worstPinned, awayFromRest, worstLength);
       EXPECT_LT(worstPinned, 1e-6) << name << ", " << pinned << " pinned";
-      if (method == hair::SolverMethod::Dftl) { // XPBD's segments stretch by their compliance
+      if (method == hair::SolverMethod::Dftl) { // XPBD's stretch: one pass a substep (measured 0.65 here)
         EXPECT_LT(worstLength, 1e-5) << name << ", " << pinned << " pinned";
       }
       if (pinned == 1) {

@@ -88,8 +88,7 @@ constexpr uint64_t kMaxParticles = 1ull << 26; // 64 Mi particles: 1 GiB of vec4
 
 const std::vector<Flag>& flags() {
   static const std::vector<Flag> table = {
-      {"--scene", "view render bench plan", "FILE",
-       "scene JSON (default: the built-in scene, samples/strands/scenes/default.json)",
+      {"--scene", "view render bench plan", "FILE", "scene JSON (default: the built-in scene, samples/strands/scenes/default.json)",
        [](Options&, const std::string&) { return std::string(); }}, // read first, in parseOptions
       {"--device", "view render bench study", "N", "use Vulkan device N (as listed by the loader)",
        [](Options& o, const std::string& v) {
@@ -100,37 +99,19 @@ const std::vector<Flag>& flags() {
        }},
       {"--validate", "view render bench study", nullptr,
        "enable validation (synchronization too); any message makes the run fail (status 1)",
-       [](Options& o, const std::string&) {
-         o.context.validate = true;
-         return std::string();
-       }},
-      {"--frames", "view render bench", "N",
-       "frames to simulate (render: 90; bench: 120 after warm-up; view: until closed)",
+       [](Options& o, const std::string&) { o.context.validate = true; return std::string(); }},
+      {"--frames", "view render bench", "N", "frames to simulate (render: 90; bench: 120 after warm-up; view: until closed)",
        [](Options& o, const std::string& v) { return parseCount(v, 1, 10000000, o.frames); }},
       {"--out", "render study", "PATH", "render: the PNG to write (out/strands.png); study: the folder (out/study)",
        [](Options& o, const std::string& v) { return parsePath(v, o.out); }},
       {"--diagnostics", "view bench", nullptr, "report stretch, penetration and energy, computed on the GPU",
-       [](Options& o, const std::string&) {
-         o.diagnostics = true;
-         return std::string();
-       }},
+       [](Options& o, const std::string&) { o.diagnostics = true; return std::string(); }},
       {"--cpu-baseline", "bench", nullptr, "also time the same step on the CPU, on one thread and on all",
-       [](Options& o, const std::string&) {
-         o.cpuBaseline = true;
-         return std::string();
-       }},
-      {"--sweep", "bench", nullptr,
-       "the standard sweep: strand counts x particles (simulation), x resolutions (rendering)",
-       [](Options& o, const std::string&) {
-         o.sweep = true;
-         return std::string();
-       }},
-      {"--quick", "study bench", nullptr,
-       "study: 3 knob values, 5 scenes, 30 frames; bench --sweep: 2 sizes each (for CI)",
-       [](Options& o, const std::string&) {
-         o.quick = true;
-         return std::string();
-       }},
+       [](Options& o, const std::string&) { o.cpuBaseline = true; return std::string(); }},
+      {"--sweep", "bench", nullptr, "the standard sweep: strand counts x particles (simulation), x resolutions (rendering)",
+       [](Options& o, const std::string&) { o.sweep = true; return std::string(); }},
+      {"--quick", "study bench", nullptr, "study: 3 knob values, 5 scenes, 30 frames; bench --sweep: 2 sizes each (for CI)",
+       [](Options& o, const std::string&) { o.quick = true; return std::string(); }},
       {"--json", "bench", "FILE", "also write the results as JSON",
        [](Options& o, const std::string& v) { return parsePath(v, o.json); }},
       {"--warmup", "bench", "N", "frames run before timing (default 10)",
@@ -143,8 +124,7 @@ const std::vector<Flag>& flags() {
        [](Options& o, const std::string& v) { return parseCount(v, 1, kMaxParticles, o.scene.strands.count); }},
       {"--particles", "view render bench plan", "N", "particles per strand, root included (default 16)",
        [](Options& o, const std::string& v) { return parseCount(v, 2, 4096, o.scene.strands.particlesPerStrand); }},
-      {"--pinned", "view render bench plan", "N",
-       "particles pinned at each strand's root end, root included (default 1)",
+      {"--pinned", "view render bench plan", "N", "particles pinned at each strand's root end, root included (default 1)",
        [](Options& o, const std::string& v) { return parseCount(v, 1, 4096, o.scene.strands.pinned); }},
       {"--length", "view render bench plan", "M", "strand length in metres (default 0.24)",
        [](Options& o, const std::string& v) { return parseNumber(v, 0.0, 100.0, true, o.scene.strands.lengthMeters); }},
@@ -180,15 +160,9 @@ const std::vector<Flag>& flags() {
          return "must be " + list + got(v);
        }},
       {"--no-collision", "view render bench plan", nullptr, "strands pass through the head",
-       [](Options& o, const std::string&) {
-         o.scene.colliders.clear();
-         return std::string();
-       }},
+       [](Options& o, const std::string&) { o.scene.colliders.clear(); return std::string(); }},
       {"--no-animation", "view render bench plan", nullptr, "the head stays still",
-       [](Options& o, const std::string&) {
-         o.scene.motion.kind = hair::AnimationKind::None;
-         return std::string();
-       }},
+       [](Options& o, const std::string&) { o.scene.motion.kind = hair::AnimationKind::None; return std::string(); }},
   };
   return table;
 }
