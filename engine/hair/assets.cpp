@@ -50,8 +50,7 @@ bool growOverMesh(const Scene& scene, const Mesh& mesh, StrandSet& set, std::str
   for (const SurfacePoint& root : roots) {
     for (uint32_t i = 0; i < points.size(); ++i)
       points[i] = root.position + root.normal * (segment * i);
-    addStrand(set, points, head);
-    pinStrandPrefix(set, set.strandCount() - 1, settings.pinned);
+    addStrand(set, points, head, settings.pinned);
   }
   return true;
 }
@@ -91,12 +90,11 @@ bool readStrandFile(const Scene& scene, StrandSet& set, std::string& error) {
     points.clear();
     for (const glm::dvec3& p : file.strands[strand])
       points.push_back(glm::dvec3(place * glm::dvec4(p, 1.0)));
-    addStrand(set, points, head);
-    uint32_t first = set.strands.back().firstParticle;
-    if (!file.inverseMasses.empty()) // PBD and XPBD weigh the free particles by it
-      for (size_t i = 0; i < points.size(); ++i)
-        set.positions[first + i].w = file.inverseMasses[strand][i];
-    pinStrandPrefix(set, set.strandCount() - 1, pinned);
+    addStrand(set, points, head, pinned);
+    const gpu::Strand& added = set.strands.back();
+    if (!file.inverseMasses.empty()) // PBD and XPBD weigh the free particles by it (none is 0: pinnedPrefix)
+      for (uint32_t i = added.pinnedCount; i < added.particleCount; ++i)
+        set.positions[added.firstParticle + i].w = file.inverseMasses[strand][i];
   }
   return true;
 }

@@ -6,10 +6,11 @@
 
 namespace hair {
 
-void addStrand(StrandSet& set, const std::vector<glm::dvec3>& points, const glm::dmat4& headToWorld) {
+void addStrand(StrandSet& set, const std::vector<glm::dvec3>& points, const glm::dmat4& headToWorld, uint32_t pinned) {
   gpu::Strand strand = {};
   strand.firstParticle = set.particleCount();
   strand.particleCount = uint32_t(points.size());
+  strand.pinnedCount = std::clamp(pinned, std::min(strand.particleCount, 1u), strand.particleCount);
   uint32_t strandIndex = set.strandCount();
   if (!points.empty()) {
     strand.rootLocal = glm::vec4(glm::vec3(points[0]), 1.0f);
@@ -22,22 +23,12 @@ void addStrand(StrandSet& set, const std::vector<glm::dvec3>& points, const glm:
   for (size_t i = 1; i < points.size(); ++i) along[i] = total += glm::length(points[i] - points[i - 1]);
   for (size_t i = 0; i < points.size(); ++i) {
     glm::dvec3 world = glm::dvec3(headToWorld * glm::dvec4(points[i], 1.0));
-    set.positions.push_back(glm::vec4(glm::vec3(world), 1.0f));
+    set.positions.push_back(glm::vec4(glm::vec3(world), i < strand.pinnedCount ? 0.0f : 1.0f));
     set.restLengths.push_back(i == 0 ? 0.0f : float(along[i] - along[i - 1]));
     set.restPose.push_back(glm::vec4(glm::vec3(points[i]), 0.0f));
     set.attributes.push_back({strandIndex, total > 0 ? float(along[i] / total) : 0.0f});
   }
   set.strands.push_back(strand);
-  pinStrandPrefix(set, strandIndex, 1);
-}
-
-void pinStrandPrefix(StrandSet& set, uint32_t strand, uint32_t count) {
-  gpu::Strand& pinned = set.strands[strand];
-  pinned.pinnedCount = std::clamp(count, std::min(pinned.particleCount, 1u), pinned.particleCount);
-  for (uint32_t i = 0; i < pinned.particleCount; ++i) {
-    float& inverseMass = set.positions[pinned.firstParticle + i].w;
-    inverseMass = i < pinned.pinnedCount ? 0.0f : inverseMass > 0.0f ? inverseMass : 1.0f;
-  }
 }
 
 StrandSet growSphereCap(const StrandSettings& settings, double headRadiusMeters, const glm::dmat4& headToWorld) {
@@ -59,8 +50,7 @@ StrandSet growSphereCap(const StrandSettings& settings, double headRadiusMeters,
     glm::dvec3 normal = axis * cosPolar + (u * std::cos(azimuth) + v * std::sin(azimuth)) * sinPolar;
     for (uint32_t i = 0; i < particles; ++i)
       points[i] = normal * (headRadiusMeters + segment * i);
-    addStrand(set, points, headToWorld);
-    pinStrandPrefix(set, s, settings.pinned);
+    addStrand(set, points, headToWorld, settings.pinned);
   }
   return set;
 }

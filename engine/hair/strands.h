@@ -21,13 +21,11 @@ struct StrandSet {
 // Roots spread evenly over the cap (a golden-angle spiral), each strand straight along the normal.
 StrandSet growSphereCap(const StrandSettings& settings, double headRadiusMeters, const glm::dmat4& headToWorld);
 
-// Appends one strand given by its particle positions in head space (root first), its root pinned.
-void addStrand(StrandSet& set, const std::vector<glm::dvec3>& headSpacePoints, const glm::dmat4& headToSimulation);
-
-// Pins the first `count` particles of strand `strand` (at least its root, at most all of it): they
-// ride with the head at their rest pose, with inverse mass 0; the others keep theirs, or take 1
-// where it was 0, so that inverse mass 0 always means pinned.
-void pinStrandPrefix(StrandSet& set, uint32_t strand, uint32_t count);
+// Appends one strand given by its particle positions in head space (root first). Its first `pinned`
+// particles (the root at least, all of a shorter strand) ride with the head at their rest pose, with
+// inverse mass 0 (Strand::pinnedCount); the others are free, with inverse mass 1.
+void addStrand(StrandSet& set, const std::vector<glm::dvec3>& headSpacePoints, const glm::dmat4& headToSimulation,
+               uint32_t pinned = 1);
 
 // LINE_LIST indices: one pair of particle indices per segment.
 std::vector<uint32_t> segmentIndices(const StrandSet& set);
