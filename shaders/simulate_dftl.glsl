@@ -169,9 +169,12 @@ vec3 settleParticle(vec3 leader, vec3 old, vec3 v, float len, vec3 direction, ui
 }
 
 // The velocity stored for a settled leader: its realized motion over the substep with the explicit
-// decay (not DFTL's stored velocity); the caller subtracts s_damping * d_{i+1} / dt, none past the tip.
-vec3 leaderVelocity(vec3 leader, vec3 leaderOld) {
-  return frame.velocityDecay * (leader - leaderOld) / frame.gravityDt.w;
+// decay (not DFTL's stored velocity), less s_damping * d / dt for the correction d of the particle
+// after it (zero past the tip); a pinned leader's is its realized motion alone, as the root's.
+vec3 leaderVelocity(vec3 leader, vec3 leaderOld, vec3 correction, bool pinned) {
+  float dt = frame.gravityDt.w;
+  return pinned ? (leader - leaderOld) / dt
+                : frame.velocityDecay * (leader - leaderOld) / dt - frame.damping * correction / dt;
 }
 
 // The realized kinetic energy (unit masses) and largest realized speed, with one more particle.
@@ -200,8 +203,7 @@ vec2 dftlStep(mat4 head, Strand strand, uint count, vec3 root, vec3 direction, o
     bool pinned = kPinned && i < strand.pinnedCount;
     if (pinned) q = restPoseOnHead(head, strand.firstParticle + i);
     if (i >= 2) {
-      v[i - 1] = kPinned && i - 1u < strand.pinnedCount ? (leader - leaderOld) / dt
-                                                         : leaderVelocity(leader, leaderOld) - frame.damping * correction / dt;
+      v[i - 1] = leaderVelocity(leader, leaderOld, correction, kPinned && i - 1u < strand.pinnedCount);
       finite = finite && isFinite(v[i - 1]);
     }
     x[i].xyz = q;
@@ -213,8 +215,7 @@ vec2 dftlStep(mat4 head, Strand strand, uint count, vec3 root, vec3 direction, o
     if (i + 1u >= count) break;
   }
   if (count >= 2) { // d_{n+1} = 0
-    v[count - 1] = kPinned && count - 1u < strand.pinnedCount ? (leader - leaderOld) / dt
-                                                               : leaderVelocity(leader, leaderOld);
+    v[count - 1] = leaderVelocity(leader, leaderOld, vec3(0.0), kPinned && count - 1u < strand.pinnedCount);
     finite = finite && isFinite(v[count - 1]);
   }
   return motion;

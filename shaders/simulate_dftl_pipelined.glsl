@@ -57,12 +57,11 @@ void advanceStage(inout Stage st, uint stage, Strand strand, int i, int count, v
   float len = before.w;
   vec3 correction; // d_i
   vec3 q = settleParticle(st.leader, old, v, len, st.direction, stage, correction);
-  vec3 velocity = leaderVelocity(st.leader, st.leaderOld) - frame.damping * correction / dt;
-  if (i == count) velocity = leaderVelocity(st.leader, st.leaderOld); // d_{n+1} = 0
   int pins = int(strand.pinnedCount);
+  vec3 velocity = leaderVelocity(st.leader, st.leaderOld, i == count ? vec3(0.0) : correction, // d_{n+1} = 0
+                                 kPinned && i >= 2 && i - 1 < pins);                           // i - 1 pinned
   bool pinned = kPinned && i >= 1 && i < pins && i < count;
   if (pinned) q = restPoseOnHead(st.head, strand.firstParticle + uint(clamp(i, 0, count - 1)));
-  if (kPinned && i >= 2 && i - 1 < pins) velocity = (st.leader - st.leaderOld) / dt; // particle i - 1 is pinned
   if (i == 0) {
     st.teleported = distance(st.root, old) > frame.guards.x;
     velocity = (st.root - old) / dt;

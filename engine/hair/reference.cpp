@@ -148,6 +148,14 @@ template <typename Real> struct CpuSolver {
     return vec3(mat4(in.headTransform) * vec4(vec3(set.restPose[k]), 1.0));
   }
 
+  // simulate_dftl.glsl's leaderVelocity: the settled leader's realized motion with the decay, less
+  // s_damping d / dt for the next particle's correction d (zero past the tip); a pinned one's alone.
+  static vec3 leaderVelocity(vec3 leader, vec3 leaderOld, vec3 correction, bool pinned, const StepInput& in) {
+    Real dt = in.dtSeconds;
+    return pinned ? (leader - leaderOld) / dt
+                  : Real(in.velocityDecay) * (leader - leaderOld) / dt - Real(in.damping) * correction / dt;
+  }
+
   static void dftlStep(State& state, const StrandSet& set, const gpu::Strand& strand, const Step& step, vec3 root,
                        vec3 rootOld) {
     const StepInput& in = step.input;
@@ -176,18 +184,15 @@ template <typename Real> struct CpuSolver {
       if (step.creases) q = leaveCrease(leader, len, q, step.spheres, mover, step.creases);
       if (i < strand.pinnedCount) q = restPoseOnHead(set, k, in); // rides with the head, as the root
       if (i >= 2)
-        state.velocities[k - 1] = i - 1 < strand.pinnedCount ? (leader - leaderOld) / dt
-                                                             : Real(in.velocityDecay) * (leader - leaderOld) / dt -
-                                                                   Real(in.damping) * correction / dt;
+        state.velocities[k - 1] = leaderVelocity(leader, leaderOld, correction, i - 1 < strand.pinnedCount, in);
       state.positions[k] = q;
       direction = safeNormalize(q - leader, direction);
       leaderOld = x;
       leader = q;
     }
     if (count >= 2)
-      state.velocities[first + count - 1] = count - 1 < strand.pinnedCount
-                                                ? (leader - leaderOld) / dt
-                                                : Real(in.velocityDecay) * (leader - leaderOld) / dt;
+      state.velocities[first + count - 1] =
+          leaderVelocity(leader, leaderOld, vec3(0.0), count - 1 < strand.pinnedCount, in);
   }
 
   static Real constraintStep(vec3 pa, vec3 pb, Real wa, Real wb, Real rest, Real compliance, Real& lambda, vec3& normal,
