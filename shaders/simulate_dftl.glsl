@@ -168,13 +168,12 @@ vec3 settleParticle(vec3 leader, vec3 old, vec3 v, float len, vec3 direction, ui
   return q;
 }
 
-// The velocity stored for a settled leader: its realized motion over the substep with the explicit
-// decay (not DFTL's stored velocity), less s_damping * d / dt for the correction d of the particle
-// after it (zero past the tip); a pinned leader's is its realized motion alone, as the root's.
-vec3 leaderVelocity(vec3 leader, vec3 leaderOld, vec3 correction, bool pinned) {
+// The velocity stored for a settled free leader: its realized motion over the substep with the
+// explicit decay (not DFTL's stored velocity), less s_damping * d / dt for the correction d of the
+// particle after it (zero past the tip). A pinned particle's is its realized motion alone.
+vec3 leaderVelocity(vec3 leader, vec3 leaderOld, vec3 correction) {
   float dt = frame.gravityDt.w;
-  return pinned ? (leader - leaderOld) / dt
-                : frame.velocityDecay * (leader - leaderOld) / dt - frame.damping * correction / dt;
+  return frame.velocityDecay * (leader - leaderOld) / dt - frame.damping * correction / dt;
 }
 
 // The realized kinetic energy (unit masses) and largest realized speed, with one more particle.
@@ -183,39 +182,48 @@ vec2 addMotion(vec2 motion, vec3 q, vec3 old) {
   return vec2(motion.x + 0.5 * dot(realized, realized), max(motion.y, length(realized)));
 }
 
-// DFTL: one sweep from the root; the collision is resolved at each particle as it settles. Returns
-// the realized kinetic energy (unit masses) and the largest realized speed of the substep; `finite`
-// says whether every position and velocity it wrote is finite. The strand's pinned particles after
-// the root (kPinned) go where `head` puts their rest pose, with their realized velocity, as the
-// root does; they count in neither the energy nor the speed.
+// DFTL: the root and the strand's pinned particles after it (kPinned) go where `head` puts their
+// rest pose, with their realized velocity; then one sweep settles the free particles from the last
+// pinned one, the collision resolved at each particle as it settles. Returns the realized kinetic
+// energy (unit masses) and the largest realized speed of the substep's free particles; `finite` says
+// whether every position and velocity it wrote is finite.
 vec2 dftlStep(mat4 head, Strand strand, uint count, vec3 root, vec3 direction, out bool finite) {
   float dt = frame.gravityDt.w;
+  uint pins = kPinned ? clamp(strand.pinnedCount, 1u, count) : 1u;
   v[0] = (root - x[0].xyz) / dt;
   x[0].xyz = root;
   finite = isFinite(v[0]);
-  vec2 motion = vec2(0.0);
   vec3 leader = root;    // settled position of particle i-1
   vec3 leaderOld = root; // its position before this substep
-  for (uint i = 1; i < count; ++i) {
+  for (uint i = 1; i < pins; ++i) {
+    vec3 old = x[i].xyz, q = restPoseOnHead(head, strand.firstParticle + i);
+    v[i] = (q - old) / dt;
+    x[i].xyz = q;
+    finite = finite && isFinite(v[i]) && isFinite(q);
+    direction = safeNormalize(q - leader, direction);
+    leaderOld = old;
+    leader = q;
+    if (i + 1u >= pins) break;
+  }
+  vec2 motion = vec2(0.0);
+  for (uint i = pins; i < count; ++i) {
     vec3 old = x[i].xyz;
     vec3 correction; // d_i
     vec3 q = settleParticle(leader, old, v[i], restLength[i], direction, 0, correction);
-    bool pinned = kPinned && i < strand.pinnedCount;
-    if (pinned) q = restPoseOnHead(head, strand.firstParticle + i);
-    if (i >= 2) {
-      v[i - 1] = leaderVelocity(leader, leaderOld, correction, kPinned && i - 1u < strand.pinnedCount);
+    if (i > pins) { // a free leader's velocity
+      v[i - 1] = leaderVelocity(leader, leaderOld, correction);
       finite = finite && isFinite(v[i - 1]);
     }
     x[i].xyz = q;
     finite = finite && isFinite(q);
-    if (!pinned) motion = addMotion(motion, q, old);
+    motion = addMotion(motion, q, old);
     direction = safeNormalize(q - leader, direction);
     leaderOld = old;
     leader = q;
     if (i + 1u >= count) break;
   }
-  if (count >= 2) { // d_{n+1} = 0
-    v[count - 1] = leaderVelocity(leader, leaderOld, vec3(0.0), kPinned && count - 1u < strand.pinnedCount);
+  if (count > pins) { // d_{n+1} = 0
+    v[count - 1] = leaderVelocity(leader, leaderOld, vec3(0.0));
     finite = finite && isFinite(v[count - 1]);
   }
   return motion;

@@ -73,7 +73,7 @@ void advanceStage(inout Stage st, uint stage, int i, int pins, int count, vec4 b
   float len = before.w;
   vec3 correction; // d_i
   vec3 q = settleParticle(st.leader, old, v, len, st.direction, stage, correction);
-  vec3 velocity = leaderVelocity(st.leader, st.leaderOld, i == count ? vec3(0.0) : correction, false); // d_{n+1} = 0
+  vec3 velocity = leaderVelocity(st.leader, st.leaderOld, i == count ? vec3(0.0) : correction); // d_{n+1} = 0
   if (i > pins && i <= count) st.finite = st.finite && isFinite(velocity); // particle i - 1's, a free one's
   if (i >= pins && i < count) {
     st.finite = st.finite && isFinite(q);

@@ -148,24 +148,35 @@ template <typename Real> struct CpuSolver {
     return vec3(mat4(in.headTransform) * vec4(vec3(set.restPose[k]), 1.0));
   }
 
-  // simulate_dftl.glsl's leaderVelocity: the settled leader's realized motion with the decay, less
-  // s_damping d / dt for the next particle's correction d (zero past the tip); a pinned one's alone.
-  static vec3 leaderVelocity(vec3 leader, vec3 leaderOld, vec3 correction, bool pinned, const StepInput& in) {
+  // simulate_dftl.glsl's leaderVelocity: the settled free leader's realized motion with the decay,
+  // less s_damping d / dt for the next particle's correction d (zero past the tip).
+  static vec3 leaderVelocity(vec3 leader, vec3 leaderOld, vec3 correction, const StepInput& in) {
     Real dt = in.dtSeconds;
-    return pinned ? (leader - leaderOld) / dt
-                  : Real(in.velocityDecay) * (leader - leaderOld) / dt - Real(in.damping) * correction / dt;
+    return Real(in.velocityDecay) * (leader - leaderOld) / dt - Real(in.damping) * correction / dt;
   }
 
+  // The root and the particles pinned after it ride with the head, with their realized velocities;
+  // then the sweep settles the free particles from the last pinned one (simulate_dftl.glsl dftlStep).
   static void dftlStep(State& state, const StrandSet& set, const gpu::Strand& strand, const Step& step, vec3 root,
                        vec3 rootOld) {
     const StepInput& in = step.input;
     Real dt = in.dtSeconds;
     uint32_t first = strand.firstParticle, count = strand.particleCount;
+    uint32_t pins = std::clamp(strand.pinnedCount, 1u, std::max(count, 1u));
     state.positions[first] = root;
     state.velocities[first] = (root - rootOld) / dt;
     vec3 direction = safeNormalize(mat3(in.headTransform) * vec3(strand.directionLocal), vec3(0, -1, 0));
     vec3 leader = root, leaderOld = root;
-    for (uint32_t i = 1; i < count; ++i) {
+    for (uint32_t i = 1; i < pins; ++i) {
+      uint32_t k = first + i;
+      vec3 old = state.positions[k], q = restPoseOnHead(set, k, in);
+      state.velocities[k] = (q - old) / dt;
+      state.positions[k] = q;
+      direction = safeNormalize(q - leader, direction);
+      leaderOld = old;
+      leader = q;
+    }
+    for (uint32_t i = pins; i < count; ++i) {
       uint32_t k = first + i;
       vec3 x = state.positions[k];
       vec3 predicted = x + dt * state.velocities[k] + dt * dt * vec3(in.gravity);
@@ -182,17 +193,13 @@ template <typename Real> struct CpuSolver {
         if (q != before) mover = c;
       }
       if (step.creases) q = leaveCrease(leader, len, q, step.spheres, mover, step.creases);
-      if (i < strand.pinnedCount) q = restPoseOnHead(set, k, in); // rides with the head, as the root
-      if (i >= 2)
-        state.velocities[k - 1] = leaderVelocity(leader, leaderOld, correction, i - 1 < strand.pinnedCount, in);
+      if (i > pins) state.velocities[k - 1] = leaderVelocity(leader, leaderOld, correction, in); // a free leader's
       state.positions[k] = q;
       direction = safeNormalize(q - leader, direction);
       leaderOld = x;
       leader = q;
     }
-    if (count >= 2)
-      state.velocities[first + count - 1] =
-          leaderVelocity(leader, leaderOld, vec3(0.0), count - 1 < strand.pinnedCount, in);
+    if (count > pins) state.velocities[first + count - 1] = leaderVelocity(leader, leaderOld, vec3(0.0), in);
   }
 
   static Real constraintStep(vec3 pa, vec3 pb, Real wa, Real wb, Real rest, Real compliance, Real& lambda, vec3& normal,
