@@ -178,7 +178,8 @@ void sweepChunk(Strand strand, uint first, int n, uint base, bool firstChunk, bo
     vec4 settled = running >= 4 ? s3.settled : running == 3 ? s2.settled : running == 2 ? s1.settled : s0.settled;
     vec3 settledV = running >= 4 ? s3.velocity : running == 3 ? s2.velocity : running == 2 ? s1.velocity : s0.velocity;
     int i = t - lag;
-    if (i > pins && i <= n) writeVelocity(first, i - 1, settledV, lastChunk); // stage 0 here is past it
+    // Stage 0 of the next chunk reads x[] and v[] at particles stage 0 here is past.
+    if (i > pins && i <= n) writeVelocity(first, i - 1, settledV, lastChunk);
     if (i >= pins && i < n) writeParticle(first, i, settled, lastChunk, written);
     if (t == n + lag) break; // the end tested at the bottom too (strands_raster.comp.glsl says why)
   }
