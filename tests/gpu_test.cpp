@@ -27,7 +27,8 @@ using namespace test;
 // resolved (without them there too: 29.5 mm off); and with three spheres that overlap each other
 // (addSpherePit), where a crease can lie inside the third sphere (4.1 cm off without looking
 // past it, 1000 strands). Every solver also runs with the first three particles of each strand
-// pinned (strands.pinned, as a .tfx file may pin them), which ride with the swinging head.
+// pinned (strands.pinned, as a .tfx file may pin them), which ride with the swinging head, and DFTL
+// with every particle pinned (no free particle for its sweep).
 struct SolverCase {
   const char* name;
   hair::SolverMethod method;
@@ -53,7 +54,8 @@ const SolverCase kSolverCases[] = {
     {"dftl_pinned", hair::SolverMethod::Dftl, 1, false, true, 0, false, 128, 3},
     {"pbd_gauss_seidel_pinned", hair::SolverMethod::PbdGaussSeidel, 2, true, false, 0, false, 128, 3},
     {"pbd_jacobi_pinned", hair::SolverMethod::PbdJacobi, 4, false, false, 0, false, 128, 3},
-    {"xpbd_pinned", hair::SolverMethod::Xpbd, 3, true, false, 0, false, 128, 3}};
+    {"xpbd_pinned", hair::SolverMethod::Xpbd, 3, true, false, 0, false, 128, 3},
+    {"dftl_pinned_whole", hair::SolverMethod::Dftl, 1, false, false, 0, false, 128, 16}};
 
 TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
   for (const SolverCase& solver : kSolverCases) {
@@ -100,15 +102,15 @@ TEST_F(GpuTest, EveryFrameMatchesTheDoublePrecisionReference) {
 // middle chunk too), each also with a NaN put into one strand, which makes the first substep
 // reset it and the frame run the remaining substeps one at a time; 5 and 9 also with four colliders
 // (addShoulders), whose collision loop runs a different number of passes in each stage; 4 and 5
-// also with the first three particles of each strand pinned.
+// also with the first three particles of each strand pinned, and 5 with all 16.
 TEST_F(GpuTest, PipelinedSubstepsEqualTheSubstepsOneByOne) {
   struct Case {
     uint32_t substeps;
     bool shoulders;
     uint32_t pinned;
   };
-  const Case cases[] = {{4u, false, 1u}, {8u, false, 1u}, {5u, false, 1u}, {9u, false, 1u},
-                        {5u, true, 1u},  {9u, true, 1u},  {4u, false, 3u}, {5u, true, 3u}};
+  const Case cases[] = {{4u, false, 1u}, {8u, false, 1u}, {5u, false, 1u}, {9u, false, 1u}, {5u, true, 1u},
+                        {9u, true, 1u},  {4u, false, 3u}, {5u, true, 3u},  {5u, false, 16u}};
   for (auto [substeps, shoulders, pinned] : cases)
     for (bool poison : {false, true}) {
       hair::Scene scene = hair::defaultScene();
@@ -164,14 +166,14 @@ TEST_F(GpuTest, PipelinedSubstepsEqualTheSubstepsOneByOne) {
 }
 
 // A strand's pinned particles (the root and, as a .tfx file may have them, the next ones) are where
-// each frame's last head transform puts their rest pose, with the head swinging, for DFTL and XPBD:
-// within 1e-6 m (measured on lavapipe: 1.5e-8 m, 30 frames). The first free particle stays at its
-// rest length from the last pinned one under DFTL (within 1e-5; measured 5e-7). Without the pins
-// the second and third particles swing away from their rest pose (measured: 47 mm DFTL, 70 mm
-// XPBD), so the property is the pins'.
+// each frame's last head transform puts their rest pose, with the head swinging, for DFTL and XPBD,
+// three pinned and the whole strand: within 1e-6 m (measured on lavapipe: 1.5e-8 m, 30 frames). The first free particle
+// stays at its rest length from the last pinned one under DFTL (within 1e-5; measured 5e-7). Without the pins the
+// second and third particles swing away from their rest pose (measured: 47 mm DFTL, 70 mm XPBD), so the property is the
+// pins'.
 TEST_F(GpuTest, PinnedParticlesRideWithTheHead) {
   for (hair::SolverMethod method : {hair::SolverMethod::Dftl, hair::SolverMethod::Xpbd})
-    for (uint32_t pinned : {3u, 1u}) {
+    for (uint32_t pinned : {3u, 1u, 16u}) { // 16: the whole strand
       hair::Scene scene = hair::defaultScene();
       scene.solver.method = method;
       scene.strands.pinned = pinned;
@@ -184,12 +186,13 @@ TEST_F(GpuTest, PinnedParticlesRideWithTheHead) {
         std::vector<glm::vec4> positions = downloadVec4(context, simulation.positions);
         glm::dmat4 head = steps.back().headTransform;
         for (const gpu::Strand& strand : set.strands) {
-          for (uint32_t i = 0; i < 3; ++i) {
+          for (uint32_t i = 0; i < std::max(pinned, 3u); ++i) {
             uint32_t k = strand.firstParticle + i;
             glm::dvec3 rest = glm::dvec3(head * glm::dvec4(glm::dvec3(set.restPose[k]), 1.0));
             double& worst = i < pinned ? worstPinned : awayFromRest;
             worst = std::max(worst, glm::length(glm::dvec3(positions[k]) - rest));
           }
+          if (pinned >= strand.particleCount) continue; // no free particle
           uint32_t free = strand.firstParticle + pinned;
           double length = glm::length(glm::dvec3(positions[free]) - glm::dvec3(positions[free - 1]));
           worstLength = std::max(worstLength, std::abs(length / set.restLengths[free] - 1.0));
