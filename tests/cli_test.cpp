@@ -95,6 +95,10 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
   expectUsageError("render --scene /no/a.json --scene /no/b.json", "strands render: --scene given twice");
   expectUsageError("bench --validate --validate", "strands bench: --validate given twice");
   expectUsageError("bench --quick --frames 1", "strands bench: --quick needs --sweep for bench");
+  expectUsageError(
+      "bench --cpu-seconds 5 --frames 1",
+      "strands bench: --cpu-seconds needs --cpu-baseline or --sweep (it budgets the CPU baseline's frames)");
+  expectUsageError("bench --cpu-baseline --cpu-seconds -1", "strands bench: --cpu-seconds:");
   // study runs its own scenes: --scene is not one of its options, whether or not the file is there.
   expectUsageError("study --scene /no/such.json", "strands study: unknown option '--scene'");
   expectUsageError("study --scene '" STRANDS_SCENE_DIR "/default.json'", "strands study: unknown option '--scene'");
@@ -405,7 +409,8 @@ TEST(Cli, BenchDiagnosticsOfAStaticSceneAreNone) {
 }
 
 // The CPU baseline times the same step (the reference, in float as on the GPU) on one thread and on
-// all of them, and the same frames as the GPU: after the warm-up frame, from frame 1.
+// all of them, and the same frames as the GPU: after the warm-up frame, from frame 1; as many as the
+// GPU's (up to 10) within --cpu-seconds, and at least 3.
 TEST(Cli, BenchTimesTheCpuBaseline) {
   std::string path = std::string(STRANDS_TEST_OUTPUT_DIR) + "/bench_cpu.json";
   CommandResult result = runStrands("bench --cpu-baseline --frames 4 --warmup 1 --strands 200 --width 64 --height 64 "
@@ -420,6 +425,18 @@ TEST(Cli, BenchTimesTheCpuBaseline) {
   EXPECT_GT(cpu["all_threads_ms"].get<double>(), 0.0);
   EXPECT_GE(cpu["threads"].get<int>(), 1);
   EXPECT_GT(cpu["gpu_speedup_over_one_thread"].get<double>(), 0.0);
+  EXPECT_EQ(cpu["frames"], 4);
+  EXPECT_EQ(cpu["budget_seconds"], 10.0);
+
+  result = runStrands("bench --cpu-baseline --cpu-seconds 0 --frames 6 --warmup 1 --strands 200 --width 64 "
+                      "--height 64 --json '" +
+                      path + "'");
+  ASSERT_EQ(result.status, 0) << result.output;
+  std::ifstream budgeted(path);
+  nlohmann::json bench = nlohmann::json::parse(budgeted);
+  EXPECT_EQ(bench["cpu_baseline"]["frames"], 3); // the least; the GPU timed 6
+  EXPECT_EQ(bench["cpu_baseline"]["budget_seconds"], 0.0);
+  EXPECT_EQ(bench["passes"]["simulation"]["frames"], 6);
 }
 
 // The sweep's JSON is an interface for scripts: its keys are checked, and its numbers are sane.
@@ -432,6 +449,7 @@ TEST(Cli, BenchSweepWritesTheStableJson) {
   EXPECT_FALSE(sweep["device"].get<std::string>().empty());
   EXPECT_FALSE(sweep["driver"].get<std::string>().empty());
   EXPECT_GT(sweep["bandwidth_probe_bytes_per_second"].get<double>(), 1e8);
+  EXPECT_EQ(sweep["cpu_seconds"], 10.0);
   // The settings every row shares: the built-in scene's solver, and the MSAA asked for.
   EXPECT_EQ(sweep["scene"]["solver"]["method"], "dftl");
   EXPECT_EQ(sweep["scene"]["solver"]["substeps"], 4);
@@ -447,6 +465,7 @@ TEST(Cli, BenchSweepWritesTheStableJson) {
     EXPECT_GT(row["cpu_1thread_ms"].get<double>(), 0.0);
     EXPECT_EQ(row["cpu_precision"], "float");
     EXPECT_EQ(row["cpu_first_frame"], 3); // after the sweep's 3 warm-up frames, as the GPU's
+    EXPECT_EQ(row["cpu_frames"], 3);      // every one the GPU timed, within the budget
   }
   std::string stem = path.substr(0, path.size() - 5);
   EXPECT_TRUE(std::ifstream(stem + ".md").good());

@@ -354,6 +354,15 @@ void timeCpuFrame(App& app, CpuBaseline& baseline) {
   }
 }
 
+bool wantsCpuFrame(const CpuBaseline& baseline, size_t most, double seconds) {
+  size_t timed = baseline.oneThreadMs.size();
+  double spentMs = 0.0;
+  for (const std::vector<double>* ms : {&baseline.oneThreadMs, &baseline.allThreadsMs})
+    for (double frame : *ms)
+      spentMs += frame;
+  return timed < most && (timed < 3 || spentMs < 1e3 * seconds);
+}
+
 hair::View sceneView(const App& app, const hair::Camera& camera) {
   hair::Camera relative = camera; // the GPU works in simulation space: world minus the head's origin
   relative.eye -= hair::simulationOrigin(app.scene);

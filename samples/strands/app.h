@@ -135,6 +135,10 @@ CpuBaseline cpuBaseline(const App& app);
 // to the frame the GPU stepped last, then times that frame on one thread and on all: a frame's cost
 // on the CPU depends on the hair's pose (contacts cost more), so both time the same frames.
 void timeCpuFrame(App& app, CpuBaseline& baseline);
+// Whether to time another CPU frame: up to `most`, and after the first 3 only while the frames
+// timed (one thread and all together) have taken less than `seconds`: at a million strands a CPU
+// frame on one thread takes seconds, and a row of the sweep times 24.
+bool wantsCpuFrame(const CpuBaseline& baseline, size_t most, double seconds);
 
 // The camera view of the scene at the app's current time.
 hair::View sceneView(const App& app, const hair::Camera& camera);

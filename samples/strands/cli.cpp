@@ -108,6 +108,8 @@ const std::vector<Flag>& flags() {
        [](Options& o, const std::string&) { o.diagnostics = true; return std::string(); }},
       {"--cpu-baseline", "bench", nullptr, "also time the same step on the CPU, on one thread and on all",
        [](Options& o, const std::string&) { o.cpuBaseline = true; return std::string(); }},
+      {"--cpu-seconds", "bench", "S", "the CPU baseline's budget: no more CPU frames once they took S s (at least 3; 10)",
+       [](Options& o, const std::string& v) { return parseNumber(v, 0.0, 1e6, false, o.cpuSeconds); }},
       {"--sweep", "bench", nullptr, "the standard sweep: strand counts x particles (simulation), x resolutions (rendering)",
        [](Options& o, const std::string&) { o.sweep = true; return std::string(); }},
       {"--quick", "study bench", nullptr, "study: 3 knob values, 5 scenes, 30 frames; bench --sweep: 2 sizes each (for CI)",
@@ -292,6 +294,10 @@ Parse parseOptions(int argc, char** argv, Options& options, std::string& message
                 "paths and the warm-up of each row itself (run `strands bench` without --sweep to time one)";
       return Parse::Error;
     }
+  if (command == "bench" && isGiven("--cpu-seconds") && !options.cpuBaseline && !options.sweep) {
+    message = prefix + "--cpu-seconds needs --cpu-baseline or --sweep (it budgets the CPU baseline's frames)";
+    return Parse::Error;
+  }
   if (command == "bench" && options.quick && !options.sweep) {
     message = prefix + "--quick needs --sweep for bench (it runs the sweep's rows at 2 sizes each; a single bench "
                        "has no rows to cut)";

@@ -19,6 +19,7 @@ struct Options {
   bool quick = false;   // study
   bool diagnostics = false; // view and bench: stretch, penetration and energy from the GPU
   bool cpuBaseline = false; // bench: time the same step on the CPU too
+  double cpuSeconds = 10.0; // bench: the CPU frames' time budget (a bench run, a sweep row)
   bool sweep = false;       // bench: the standard scene-less sweep
   std::string json;     // bench
 };

@@ -103,11 +103,14 @@ void printSceneLine(const App& app) {
 
 // The CPU baseline: the same step (the reference, the very algorithm of the shader, in float as the
 // GPU steps) on one thread and on all, from the host milliseconds of frames timed in turn with the
-// GPU's.
-nlohmann::json cpuBaselineJson(const CpuBaseline& cpu, double gpuMedianMs) {
+// GPU's, within the budget of `seconds` (wantsCpuFrame).
+nlohmann::json cpuBaselineJson(const CpuBaseline& cpu, double gpuMedianMs, double seconds) {
   uint32_t all = cpu.threads;
-  nlohmann::json result = {
-      {"precision", CpuBaseline::kPrecision}, {"frames", cpu.oneThreadMs.size()}, {"first_frame", cpu.firstTimed}, {"threads", all}};
+  nlohmann::json result = {{"precision", CpuBaseline::kPrecision},
+                           {"frames", cpu.oneThreadMs.size()},
+                           {"first_frame", cpu.firstTimed},
+                           {"threads", all},
+                           {"budget_seconds", seconds}};
   result["one_thread_ms"] = median(cpu.oneThreadMs);
   result["all_threads_ms"] = median(cpu.allThreadsMs);
   std::printf("cpu baseline (%s, same step): %.3f ms on 1 thread, %.3f ms on %u; the GPU simulation is %.2fx the "
@@ -231,11 +234,12 @@ int runBench(const Options& options) {
   printSceneLine(app);
   uint32_t frames = options.frames ? options.frames : 120;
   // With --cpu-baseline, the first (up to) 10 measured frames alternate with a CPU frame on one
-  // thread and one on all, so that load from elsewhere on the machine hits both alike.
+  // thread and one on all, so that load from elsewhere on the machine hits both alike, while the
+  // CPU frames fit --cpu-seconds (wantsCpuFrame).
   CpuBaseline cpu = cpuBaseline(app);
   for (uint32_t i = 0; i < options.warmup + frames; ++i) {
     submitFrame(app, nextFrame(app), FrameRequest{});
-    if (options.cpuBaseline && app.plan.simulate && i >= options.warmup && cpu.oneThreadMs.size() < 10)
+    if (options.cpuBaseline && app.plan.simulate && i >= options.warmup && wantsCpuFrame(cpu, 10, options.cpuSeconds))
       timeCpuFrame(app, cpu);
   }
   finishFrames(app);
@@ -280,7 +284,7 @@ int runBench(const Options& options) {
                       {"bytes_for_the_image", plan["bytes_for_the_image"]}};
   if (options.diagnostics) result["diagnostics"] = diagnosticsJson(app.times);
   if (options.cpuBaseline && app.plan.simulate)
-    result["cpu_baseline"] = cpuBaselineJson(cpu, result["passes"]["simulation"]["median_ms"]);
+    result["cpu_baseline"] = cpuBaselineJson(cpu, result["passes"]["simulation"]["median_ms"], options.cpuSeconds);
   destroyApp(app);
   if (int status = validationStatus(options, "bench"); status != kExitOk) return status;
   if (!options.json.empty()) {

@@ -37,6 +37,8 @@ run)
   if [ -f "$icd" ]; then export VK_DRIVER_FILES="$icd"; fi
   export STRANDS_SHADER_DIR="$PWD/.gpu/shaders"
   nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv > "$out/nvidia-smi.csv" 2>&1 || true
+  # The CPU baseline's budget (10 s a row, --cpu-seconds) keeps the sweep's million-strand rows,
+  # whose CPU frames take seconds each on one thread, within the device call's time.
   .gpu/strands bench --sweep --json "$out/sweep.json" 2>&1 | tee "$out/sweep.log"
   # The headline size as a whole frame, each pass timed (1M strands x 32 particles,
   # simulated and rendered at 1280x720 with 4x MSAA).

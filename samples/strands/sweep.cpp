@@ -76,14 +76,15 @@ Row runRow(const Options& options, hair::Scene scene, bool render, double bandwi
     return row;
   }
   // Simulation rows interleave the CPU baseline with the GPU frames, one frame each in turn, so that
-  // the ratio between them holds on a machine that others share.
+  // the ratio between them holds on a machine that others share, while the CPU frames fit
+  // --cpu-seconds (wantsCpuFrame).
   const uint32_t warmup = 3, frames = options.frames ? options.frames : 24;
   CpuBaseline cpu = cpuBaseline(app);
   for (uint32_t i = 0; i < warmup + frames; ++i) {
     FrameRequest request;
     request.render = render;
     submitFrame(app, nextFrame(app), request);
-    if (!render && i >= warmup) timeCpuFrame(app, cpu);
+    if (!render && i >= warmup && wantsCpuFrame(cpu, frames, options.cpuSeconds)) timeCpuFrame(app, cpu);
   }
   finishFrames(app);
   if (std::string cut = loopLimitError(app); !cut.empty()) { // the timings are of cut work
@@ -125,6 +126,7 @@ Row runRow(const Options& options, hair::Scene scene, bool render, double bandwi
                      {"cpu_threads", cpu.threads},
                      {"cpu_precision", CpuBaseline::kPrecision},
                      {"cpu_first_frame", cpu.firstTimed},
+                     {"cpu_frames", cpu.oneThreadMs.size()},
                      {"gpu_speedup_over_1thread", median(cpu.oneThreadMs) / median(ms)}});
   }
   destroyApp(app);
@@ -225,6 +227,7 @@ int runSweep(const Options& options) {
                            // What every row shares (the built-in scene, with the solver and output
                            // flags given); each row then sets its counts, size and path.
                            {"scene", hair::sceneToJson(options.scene)},
+                           {"cpu_seconds", options.cpuSeconds}, // each row's CPU baseline budget
                            {"simulation", nlohmann::json::array()},
                            {"rendering", nlohmann::json::array()}};
   std::printf("device: %s (%s)\nbandwidth probe (256 MiB copy): %.2f GB/s\n", context.deviceName.c_str(),
