@@ -208,6 +208,27 @@ TEST(Cli, TheSceneLineSaysWhenTheSceneIsStatic) {
       << result.output;
 }
 
+// The scene line says how many particles a strand pins where that is more than its root, and with
+// DFTL (or FTL), which has no bending stiffness, a note points to the bend that leaves at the pins'
+// end and to the solver that keeps it smooth; XPBD gets no note, and one pin nothing.
+TEST(Cli, TheSceneLineSaysWhatThePinsDo) {
+  const std::string note = "note: the dftl solver has no bending stiffness, so a strand bends sharply where its free "
+                           "part hangs from its pinned part (README, known limits); solver.method \"xpbd\" with "
+                           "solver.bending true keeps the bend smooth";
+  CommandResult result = smallRender("--pinned 3");
+  EXPECT_NE(result.output.find("scene: 10 strands, 160 particles, up to 3 particles pinned a strand, 4 substeps"),
+            std::string::npos)
+      << result.output;
+  EXPECT_NE(result.output.find(note), std::string::npos) << result.output;
+  result = smallRender("");
+  EXPECT_EQ(result.output.find("pinned"), std::string::npos) << result.output;
+  std::string scene = freshFolder("pinned_scene_line") + "/xpbd.json";
+  std::ofstream(scene) << R"({"solver": {"method": "xpbd", "bending": true}})";
+  result = smallRender("--pinned 3 --scene '" + scene + "'");
+  EXPECT_NE(result.output.find("up to 3 particles pinned a strand"), std::string::npos) << result.output;
+  EXPECT_EQ(result.output.find("note:"), std::string::npos) << result.output;
+}
+
 // The scene line gives the substeps the frame takes, with the guard's share.
 TEST(Cli, TheSceneLineSaysWhenTheGuardAddsSubsteps) {
   CommandResult result = smallRender("--dt 0.05");
