@@ -96,16 +96,16 @@ void printSceneLine(const App& app) {
       lowered += (i == 0 ? "" : i + 1 == offered.size() ? " and " : ", ") + offered[i];
     lowered += ")";
   }
-  std::string pins;
-  if (app.plan.simulate && app.plan.maxPinnedPerStrand > 1)
-    pins = ", up to " + std::to_string(app.plan.maxPinnedPerStrand) + " particles pinned a strand";
+  bool pinsPastRoot = app.plan.simulate && app.plan.maxPinnedPerStrand > 1;
+  std::string pins =
+      pinsPastRoot ? ", up to " + std::to_string(app.plan.maxPinnedPerStrand) + " particles pinned a strand" : "";
   std::printf("scene: %u strands, %u particles%s, %s, %ux%u, %ux MSAA%s\n", app.assets.strands.strandCount(),
               app.assets.strands.particleCount(), pins.c_str(), steppingText(app).c_str(), scene.width, scene.height,
               samples, lowered.c_str());
   // Follow-the-leader has no bending stiffness: where the pins hold a strand's first segments, its
   // free part hangs from them at a sharp bend (README, known limits).
   hair::SolverMethod method = scene.solver.method;
-  if (!pins.empty() && (method == hair::SolverMethod::Dftl || method == hair::SolverMethod::Ftl))
+  if (pinsPastRoot && (method == hair::SolverMethod::Dftl || method == hair::SolverMethod::Ftl))
     std::printf("note: the %s solver has no bending stiffness, so a strand bends sharply where its free part hangs "
                 "from its pinned part (README, known limits); solver.method \"xpbd\" with solver.bending true keeps "
                 "the bend smooth\n",
