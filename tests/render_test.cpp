@@ -386,6 +386,63 @@ TEST(Render, TheHeadsBoxChangesNoPixel) {
   }
 }
 
+// Without a head there is no head pass, so the compute rasterizer needs no attachment and its
+// samples are its own: on lavapipe, whose attachments offer 1 and 4, its 2- and 8-sample builds
+// run too. Each doubling brings the image nearer a reference of 16 samples a pixel, the geometry
+// shader at 4x and twice the size, averaged 2x2. Measured (30 frames): mean 3.64, 2.50, 1.73 and
+// 1.35 levels from it at 1, 2, 4 and 8 samples; 3.55, 1.83, 0.77 and 0.43% of pixels over 32.
+TEST(Render, WithoutAHeadTheComputeRasterizerTakesAnySampleCount) {
+  hair::Scene scene = hair::defaultScene();
+  scene.head.shape = hair::HeadShape::None;
+  scene.expansion = hair::Expansion::Geometry;
+  scene.width = 960;
+  scene.height = 540;
+  const int frames = 30;
+  vk::Rgba8Image reference;
+  {
+    app::App app;
+    ASSERT_TRUE(startValidated(app, scene));
+    vk::Rgba8Image large = app::renderOffscreen(app, frames);
+    app::destroyApp(app);
+    reference.width = large.width / 2;
+    reference.height = large.height / 2;
+    reference.texels.resize(size_t(reference.width) * reference.height * 4);
+    for (uint32_t y = 0; y < reference.height; ++y)
+      for (uint32_t x = 0; x < reference.width; ++x)
+        for (uint32_t c = 0; c < 4; ++c) {
+          int sum = 0;
+          for (uint32_t k = 0; k < 4; ++k)
+            sum += large.texels[((2 * y + k / 2) * large.width + 2 * x + k % 2) * 4 + c];
+          reference.texels[(y * reference.width + x) * 4 + c] = uint8_t((sum + 2) / 4);
+        }
+  }
+  scene.expansion = hair::Expansion::Compute;
+  scene.width = reference.width;
+  scene.height = reference.height;
+  ImageDifference previous;
+  for (uint32_t samples : {1u, 2u, 4u, 8u}) {
+    scene.msaa = samples;
+    app::App app;
+    ASSERT_TRUE(startValidated(app, scene));
+    EXPECT_EQ(uint32_t(app.renderer.target.samples), samples);
+    for (const hair::BufferPlan& image : app.plan.images) // only the resolved image and the textures
+      EXPECT_TRUE(image.name != "depth" && image.name != "msaa_color") << image.name;
+    vk::Rgba8Image image = app::renderOffscreen(app, frames);
+    EXPECT_EQ(app::loopLimitError(app), "");
+    app::destroyApp(app);
+    EXPECT_EQ(vk::validationMessageCount(), 0u);
+    ImageDifference difference = compare(image, reference);
+    std::printf("%ux against 16 samples a pixel: mean %.3f levels, %.4f%% of pixels over 32\n", samples,
+                difference.meanLevels, 100.0 * difference.fractionAbove32);
+    EXPECT_GT(coverage(image), 0.1);
+    if (samples > 1) { // each doubling takes off at least 15% of the mean and of the share over 32
+      EXPECT_LT(difference.meanLevels, 0.85 * previous.meanLevels) << samples << "x";
+      EXPECT_LT(difference.fractionAbove32, 0.85 * previous.fractionAbove32) << samples << "x";
+    }
+    previous = difference;
+  }
+}
+
 TEST(Render, ACameraLookingStraightDownOrUpHasAView) {
   for (double height : {1.0, -1.0}) {
     hair::Camera camera = hair::defaultScene().camera;

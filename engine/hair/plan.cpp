@@ -86,17 +86,22 @@ void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
       bool deferWalks = plan.loopPassLimit != 0;
       // With MSAA the head pass renders only the head's area, and the tiles that do not meet it go
       // to a resolve that reads no head sample (renderer.cpp headArea, shared.h TilesHeader).
-      std::vector<std::string> dispatches = {"strands_raster", "strands_list", "strands_resolve"};
+      // Without a head there is no head pass: every tile goes to the headless resolve, over the
+      // background it clears to, and the samples need no attachment the device must offer.
+      bool head = plan.head != HeadShape::None;
+      std::vector<std::string> dispatches = {"strands_raster", "strands_list"};
       if (deferWalks) dispatches.insert(dispatches.begin() + 1, "strands_raster_chunks");
-      if (samples > 1) dispatches.push_back("strands_resolve_headless");
+      if (head) dispatches.push_back("strands_resolve");
+      if (samples > 1 || !head) dispatches.push_back("strands_resolve_headless");
       plan.pipelines.push_back({"strands_raster", {"strands_raster.comp"}, {{"samples", samples}}});
       if (deferWalks)
         plan.pipelines.push_back({"strands_raster_chunks", {"strands_raster_chunks.comp"}, {{"samples", samples}}});
       plan.pipelines.push_back({"strands_list", {"strands_list.comp"}, {}});
-      plan.pipelines.push_back({"strands_resolve",
-                                {samples > 1 ? "strands_resolve.comp" : "strands_resolve_single.comp"},
-                                {{"samples", samples}, lobe}});
-      if (samples > 1)
+      if (head)
+        plan.pipelines.push_back({"strands_resolve",
+                                  {samples > 1 ? "strands_resolve.comp" : "strands_resolve_single.comp"},
+                                  {{"samples", samples}, lobe}});
+      if (samples > 1 || !head)
         plan.pipelines.push_back(
             {"strands_resolve_headless", {"strands_resolve_headless.comp"}, {{"samples", samples}, lobe}});
       pass.pipelines.insert(pass.pipelines.end(), dispatches.begin(), dispatches.end());
@@ -123,11 +128,17 @@ void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
   pass.drawsPerFrame = uint32_t(pass.pipelines.size()) - pass.dispatchesPerFrame;
   plan.passes.push_back(pass);
   plan.images.push_back({"resolved_color", pixels * 4});
-  if (samples > 1) plan.images.push_back({"msaa_color", pixels * 4 * samples});
-  plan.images.push_back({"depth", pixels * 4 * samples});
+  if (!headPassFree(plan)) {
+    if (samples > 1) plan.images.push_back({"msaa_color", pixels * 4 * samples});
+    plan.images.push_back({"depth", pixels * 4 * samples});
+  }
 }
 
 } // namespace
+
+bool headPassFree(const FramePlan& plan) {
+  return plan.drawStrands && plan.expansion == Expansion::Compute && plan.head == HeadShape::None;
+}
 
 bool FramePlan::hasBuffer(const std::string& name) const {
   for (const BufferPlan& buffer : buffers)

@@ -77,6 +77,11 @@ struct FramePlan {
 FramePlan makePlan(const Scene& scene, const StrandSet& strands, const Mesh& headMesh, uint32_t samples,
                    bool diagnostics = false, uint32_t loopPassLimit = 0);
 
+// Whether the frame has no head pass: the compute rasterizer draws the strands and there is no
+// head. It then needs no attachment, so its samples are its own, whatever counts the device's
+// attachments offer (makePlan's `samples` may be any of 1, 2, 4 and 8).
+bool headPassFree(const FramePlan& plan);
+
 // The compute rasterizer's tiles (shared.h kResolveLocalSize pixels square) over an image.
 uint64_t tileCount(uint32_t width, uint32_t height);
 

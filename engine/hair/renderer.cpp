@@ -35,8 +35,9 @@ gpu::Material materialBlock(const Scene& scene) {
 
 // With the compute rasterizer the head pass's colour and depth samples are kept and read, and the
 // resolved image is written as storage; otherwise the samples never leave the render pass.
+// `attachments` false: no head pass (headPassFree), so only the resolved image.
 RenderTarget createTarget(const vk::Context& context, uint32_t width, uint32_t height, uint32_t samples,
-                          bool computeResolve) {
+                          bool computeResolve, bool attachments) {
   RenderTarget target;
   target.samples = VkSampleCountFlagBits(samples);
   target.computeResolve = computeResolve;
@@ -45,6 +46,7 @@ RenderTarget createTarget(const vk::Context& context, uint32_t width, uint32_t h
       context, width, height, kColorFormat,
       VK_IMAGE_USAGE_COLOR_ATTACHMENT_BIT | VK_IMAGE_USAGE_TRANSFER_SRC_BIT |
           (computeResolve ? VkImageUsageFlags(VK_IMAGE_USAGE_STORAGE_BIT | VK_IMAGE_USAGE_TRANSFER_DST_BIT) : 0));
+  if (!attachments) return target;
   if (target.samples != VK_SAMPLE_COUNT_1_BIT)
     target.color =
         vk::createImage(context, width, height, kColorFormat,
@@ -127,7 +129,7 @@ void createComputePipelines(const vk::Context& context, const FramePlan& plan, S
   renderer.rasterPipeline = create("strands_raster");
   if (plan.pipeline("strands_raster_chunks")) renderer.chunkPipeline = create("strands_raster_chunks");
   renderer.listPipeline = create("strands_list");
-  renderer.resolvePipeline = create("strands_resolve");
+  if (plan.pipeline("strands_resolve")) renderer.resolvePipeline = create("strands_resolve");
   if (plan.pipeline("strands_resolve_headless")) renderer.headlessResolvePipeline = create("strands_resolve_headless");
 }
 
@@ -209,7 +211,7 @@ StrandRenderer createRenderer(const vk::Context& context, const FramePlan& plan,
     renderer.sampler = vk::createLinearRepeatSampler(context);
   }
   bool compute = plan.drawStrands && plan.expansion == Expansion::Compute;
-  renderer.target = createTarget(context, scene.width, scene.height, plan.samples, compute);
+  renderer.target = createTarget(context, scene.width, scene.height, plan.samples, compute, !headPassFree(plan));
   if (compute) {
     renderer.visibility =
         vk::createDeviceBuffer(context, plan.bufferBytes("visibility"), storage | VK_BUFFER_USAGE_TRANSFER_DST_BIT);
@@ -287,6 +289,20 @@ bool wholeTarget(const RenderTarget& target, const VkRect2D& area) {
          area.extent.height == target.resolved.extent.height;
 }
 
+// Clears the resolved image to the background (last frame's copy or blit read it) and leaves it in
+// `layout` for the stage and access that write it next.
+void clearResolved(VkCommandBuffer cmd, const RenderTarget& target, VkImageLayout layout, VkPipelineStageFlags2 stage,
+                   VkAccessFlags2 access) {
+  const VkImageLayout cleared = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
+  vk::imageBarrier(cmd, target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED, cleared,
+                   VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_CLEAR_BIT,
+                   VK_ACCESS_2_TRANSFER_WRITE_BIT);
+  VkImageSubresourceRange range = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
+  vkCmdClearColorImage(cmd, target.resolved.image, cleared, &kBackground, 1, &range);
+  vk::imageBarrier(cmd, target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT, cleared, layout,
+                   VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT, stage, access);
+}
+
 // Begins the head's pass over `area`; where that is less than the whole target, the resolved
 // image is first cleared to the background, which the pass's resolve then overwrites in `area`.
 void beginTarget(VkCommandBuffer cmd, const RenderTarget& target, const VkRect2D& area) {
@@ -297,15 +313,8 @@ void beginTarget(VkCommandBuffer cmd, const RenderTarget& target, const VkRect2D
                      VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_NONE,
                      VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
   } else {
-    const VkImageLayout cleared = VK_IMAGE_LAYOUT_TRANSFER_DST_OPTIMAL;
-    vk::imageBarrier(cmd, target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_UNDEFINED, cleared,
-                     VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_NONE, VK_PIPELINE_STAGE_2_CLEAR_BIT,
-                     VK_ACCESS_2_TRANSFER_WRITE_BIT);
-    VkImageSubresourceRange range = {VK_IMAGE_ASPECT_COLOR_BIT, 0, 1, 0, 1};
-    vkCmdClearColorImage(cmd, target.resolved.image, cleared, &kBackground, 1, &range);
-    vk::imageBarrier(cmd, target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT, cleared, attachment,
-                     VK_PIPELINE_STAGE_2_CLEAR_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                     VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
+    clearResolved(cmd, target, attachment, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                  VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT);
   }
   // Last frame's resolve (the render pass's, or the compute resolve) read the samples.
   VkPipelineStageFlags2 resolveStage = target.computeResolve ? VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT : 0;
@@ -378,6 +387,7 @@ bool sphereBounds(const glm::dmat4& toClip, glm::dvec2& low, glm::dvec2& high) {
 VkRect2D headArea(const StrandRenderer& renderer, const Scene& scene, const View& view, const glm::dmat4& headToWorld) {
   const RenderTarget& target = renderer.target;
   VkRect2D whole = {{0, 0}, target.resolved.extent}, corner = {{0, 0}, {1, 1}};
+  if (target.computeResolve && !target.depth.image) return {{0, 0}, {0, 0}}; // no head pass
   if (!target.computeResolve || !target.color.image || renderer.wholeHeadArea) return whole;
   if (renderer.head == HeadShape::None) return corner;
   glm::dmat4 toClip = glm::dmat4(view.viewProjection) * headToWorld;
@@ -549,17 +559,22 @@ void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const Stran
   const RenderTarget& target = renderer.target;
   const VkImageLayout readOnly = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
   const VkPipelineStageFlags2 compute = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
+  const VkAccessFlags2 readWrite = VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT;
   if (target.color.image)
     vk::imageBarrier(cmd, target.color.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
                      readOnly, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
                      compute, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
-  vk::imageBarrier(cmd, target.depth.image, VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
-                   readOnly, VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
-                   VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT, compute, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
-  vk::imageBarrier(cmd, target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
-                   VK_IMAGE_LAYOUT_GENERAL, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
-                   VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, compute,
-                   VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT);
+  if (target.depth.image) {
+    vk::imageBarrier(cmd, target.depth.image, VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
+                     readOnly,
+                     VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
+                     VK_ACCESS_2_DEPTH_STENCIL_ATTACHMENT_WRITE_BIT, compute, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
+    vk::imageBarrier(cmd, target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
+                     VK_IMAGE_LAYOUT_GENERAL, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT,
+                     VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT, compute, readWrite);
+  } else { // no head pass: the resolve writes over the background
+    clearResolved(cmd, target, VK_IMAGE_LAYOUT_GENERAL, compute, readWrite);
+  }
   VkDescriptorBufferInfo material = {renderer.material.buffer, 0, VK_WHOLE_SIZE};
   VkDescriptorBufferInfo tiles = {renderer.tiles.buffer, 0, VK_WHOLE_SIZE};
   VkDescriptorBufferInfo probe = orStandIn(renderer, renderer.loopProbe);
@@ -576,16 +591,19 @@ void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const Stran
         vk::uniformBufferWrite(gpu::kBindingMaterial, &material),
         vk::sampledImageWrite(gpu::kBindingStrandTexture, &images[0]),
         vk::sampledImageWrite(gpu::kBindingBaseTexture, &images[1]),
-        vk::imageWrite(gpu::kBindingHeadDepth, VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, &images[2]),
         vk::imageWrite(gpu::kBindingResolved, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, &images[3])})
     writes.push_back(write);
+  if (target.depth.image)
+    writes.push_back(vk::imageWrite(gpu::kBindingHeadDepth, VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, &images[2]));
   if (target.color.image)
     writes.push_back(vk::imageWrite(gpu::kBindingHeadColor, VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, &images[4]));
-  vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.resolvePipeline);
   context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.computeLayout, 0, uint32_t(writes.size()),
                                writes.data());
   vkCmdPushConstants(cmd, renderer.computeLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(draw), &draw);
-  vkCmdDispatchIndirect(cmd, renderer.tiles.buffer, 0); // the list pass wrote the marked tiles' count
+  if (renderer.resolvePipeline) { // the tiles that meet the head's area (none without a head pass)
+    vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.resolvePipeline);
+    vkCmdDispatchIndirect(cmd, renderer.tiles.buffer, 0); // the list pass wrote the marked tiles' count
+  }
   if (renderer.headlessResolvePipeline) {
     // The other marked tiles, whose head samples are the background: other pixels of the same
     // image, which validation cannot tell apart, so after a barrier.
@@ -613,6 +631,7 @@ void recordRender(VkCommandBuffer cmd, const vk::Context& context, const StrandR
   draw.headArea =
       glm::uvec4(area.offset.x, area.offset.y, area.offset.x + area.extent.width, area.offset.y + area.extent.height);
   if (renderer.rasterPipeline) rasterizeStrands(cmd, context, renderer, draw);
+  if (!renderer.target.depth.image) return resolveStrands(cmd, context, renderer, draw); // no head pass
   beginTarget(cmd, renderer.target, area);
   pushDescriptors(cmd, context, renderer, simulation);
   VkShaderStageFlags stages = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_GEOMETRY_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;

@@ -183,11 +183,16 @@ Created createApp(App& app, const AppOptions& options, std::string& error) {
   // compute rasterizer wins by far (figures in the README); no GPU has been measured yet, so GPUs
   // keep the geometry shader, as does a scene whose compute plan would not fit the device (its
   // visibility buffer holds 8 bytes per sample).
-  VkSampleCountFlagBits samples = vk::samplesAtMost(app.context, app.scene.msaa);
+  // The device's highest sample count up to the scene's, for the attachments; a frame with none
+  // (hair::headPassFree) takes the scene's own.
   auto plan = [&](hair::Expansion expansion) {
     app.scene.expansion = expansion;
-    app.plan = hair::makePlan(app.scene, app.assets.strands, app.assets.headMesh, samples, options.diagnostics,
-                              app.context.loopPassLimit);
+    auto planned = [&](uint32_t samples) {
+      return hair::makePlan(app.scene, app.assets.strands, app.assets.headMesh, samples, options.diagnostics,
+                            app.context.loopPassLimit);
+    };
+    app.plan = planned(vk::samplesAtMost(app.context, app.scene.msaa));
+    if (hair::headPassFree(app.plan)) app.plan = planned(app.scene.msaa);
   };
   bool cpu = app.context.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
   if (app.scene.expansion == hair::Expansion::Auto) {
