@@ -289,6 +289,11 @@ bool wholeTarget(const RenderTarget& target, const VkRect2D& area) {
          area.extent.height == target.resolved.extent.height;
 }
 
+// Whether the frame has a head pass: a target made without attachments has none (headPassFree).
+bool hasHeadPass(const RenderTarget& target) {
+  return target.depth.image != VK_NULL_HANDLE;
+}
+
 // Clears the resolved image to the background (last frame's copy or blit read it) and leaves it in
 // `layout` for the stage and access that write it next.
 void clearResolved(VkCommandBuffer cmd, const RenderTarget& target, VkImageLayout layout, VkPipelineStageFlags2 stage,
@@ -387,7 +392,7 @@ bool sphereBounds(const glm::dmat4& toClip, glm::dvec2& low, glm::dvec2& high) {
 VkRect2D headArea(const StrandRenderer& renderer, const Scene& scene, const View& view, const glm::dmat4& headToWorld) {
   const RenderTarget& target = renderer.target;
   VkRect2D whole = {{0, 0}, target.resolved.extent}, corner = {{0, 0}, {1, 1}};
-  if (target.computeResolve && !target.depth.image) return {{0, 0}, {0, 0}}; // no head pass
+  if (!hasHeadPass(target)) return {{0, 0}, {0, 0}};
   if (!target.computeResolve || !target.color.image || renderer.wholeHeadArea) return whole;
   if (renderer.head == HeadShape::None) return corner;
   glm::dmat4 toClip = glm::dmat4(view.viewProjection) * headToWorld;
@@ -564,7 +569,7 @@ void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const Stran
     vk::imageBarrier(cmd, target.color.image, VK_IMAGE_ASPECT_COLOR_BIT, VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL,
                      readOnly, VK_PIPELINE_STAGE_2_COLOR_ATTACHMENT_OUTPUT_BIT, VK_ACCESS_2_COLOR_ATTACHMENT_WRITE_BIT,
                      compute, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
-  if (target.depth.image) {
+  if (hasHeadPass(target)) {
     vk::imageBarrier(cmd, target.depth.image, VK_IMAGE_ASPECT_DEPTH_BIT, VK_IMAGE_LAYOUT_DEPTH_ATTACHMENT_OPTIMAL,
                      readOnly,
                      VK_PIPELINE_STAGE_2_EARLY_FRAGMENT_TESTS_BIT | VK_PIPELINE_STAGE_2_LATE_FRAGMENT_TESTS_BIT,
@@ -593,7 +598,7 @@ void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const Stran
         vk::sampledImageWrite(gpu::kBindingBaseTexture, &images[1]),
         vk::imageWrite(gpu::kBindingResolved, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, &images[3])})
     writes.push_back(write);
-  if (target.depth.image)
+  if (hasHeadPass(target))
     writes.push_back(vk::imageWrite(gpu::kBindingHeadDepth, VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, &images[2]));
   if (target.color.image)
     writes.push_back(vk::imageWrite(gpu::kBindingHeadColor, VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, &images[4]));
@@ -631,7 +636,7 @@ void recordRender(VkCommandBuffer cmd, const vk::Context& context, const StrandR
   draw.headArea =
       glm::uvec4(area.offset.x, area.offset.y, area.offset.x + area.extent.width, area.offset.y + area.extent.height);
   if (renderer.rasterPipeline) rasterizeStrands(cmd, context, renderer, draw);
-  if (!renderer.target.depth.image) return resolveStrands(cmd, context, renderer, draw); // no head pass
+  if (!hasHeadPass(renderer.target)) return resolveStrands(cmd, context, renderer, draw);
   beginTarget(cmd, renderer.target, area);
   pushDescriptors(cmd, context, renderer, simulation);
   VkShaderStageFlags stages = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_GEOMETRY_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;

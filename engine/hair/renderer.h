@@ -83,7 +83,8 @@ struct View {
 // sphere's own; a mesh's box projected), a pixel wider each way (a 1x1 corner where no head shows;
 // the whole target where the head reaches behind the eye), and the resolve takes the background
 // elsewhere: clearing and resolving every sample of the target was about a third of a one-strand
-// frame on lavapipe. Otherwise the whole target.
+// frame on lavapipe. Otherwise the whole target; none where the frame has no head pass
+// (headPassFree).
 VkRect2D headArea(const StrandRenderer& renderer, const Scene& scene, const View& view, const glm::dmat4& headToWorld);
 
 // Records one frame into the renderer's target. The head is drawn at `headToWorld`.
