@@ -140,7 +140,7 @@ const std::vector<Flag>& flags() {
        [](Options& o, const std::string& v) { return parseNumber(v, 0.0, 1.0, false, o.scene.solver.damping); }},
       {"--gravity", "view render bench plan", "X,Y,Z", "gravity in m/s^2 (default 0,-9.81,0)",
        [](Options& o, const std::string& v) { return parseVector(v, o.scene.solver.gravity); }},
-      {"--msaa", "view render bench plan", "N", "MSAA samples: 1, 2, 4 or 8 (default 4; the device's best up to N)",
+      {"--msaa", "view render bench plan", "N", "MSAA samples: 1, 2, 4 or 8 (default 4; the device's best up to N, or N itself for the compute rasterizer with no head)",
        [](Options& o, const std::string& v) {
          if (v != "1" && v != "2" && v != "4" && v != "8") return "must be 1, 2, 4 or 8" + got(v);
          o.scene.msaa = uint32_t(std::stoul(v));
