@@ -88,20 +88,20 @@ void planRendering(const Scene& scene, FramePlan& plan, uint32_t samples) {
       // to a resolve that reads no head sample (renderer.cpp headArea, shared.h TilesHeader).
       // Without a head there is no head pass: every tile goes to the headless resolve, over the
       // background it clears to, and the samples need no attachment the device must offer.
-      bool head = plan.head != HeadShape::None;
+      bool headPass = !headPassFree(plan);
       std::vector<std::string> dispatches = {"strands_raster", "strands_list"};
       if (deferWalks) dispatches.insert(dispatches.begin() + 1, "strands_raster_chunks");
-      if (head) dispatches.push_back("strands_resolve");
-      if (samples > 1 || !head) dispatches.push_back("strands_resolve_headless");
+      if (headPass) dispatches.push_back("strands_resolve");
+      if (samples > 1 || !headPass) dispatches.push_back("strands_resolve_headless");
       plan.pipelines.push_back({"strands_raster", {"strands_raster.comp"}, {{"samples", samples}}});
       if (deferWalks)
         plan.pipelines.push_back({"strands_raster_chunks", {"strands_raster_chunks.comp"}, {{"samples", samples}}});
       plan.pipelines.push_back({"strands_list", {"strands_list.comp"}, {}});
-      if (head)
+      if (headPass)
         plan.pipelines.push_back({"strands_resolve",
                                   {samples > 1 ? "strands_resolve.comp" : "strands_resolve_single.comp"},
                                   {{"samples", samples}, lobe}});
-      if (samples > 1 || !head)
+      if (samples > 1 || !headPass)
         plan.pipelines.push_back(
             {"strands_resolve_headless", {"strands_resolve_headless.comp"}, {{"samples", samples}, lobe}});
       pass.pipelines.insert(pass.pipelines.end(), dispatches.begin(), dispatches.end());
