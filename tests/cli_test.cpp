@@ -2,6 +2,8 @@
 // bench writes the JSON it promises, and view presents frames in a real window under Xvfb.
 #include "support.h"
 
+#include "host.h"
+
 #include <nlohmann/json.hpp>
 
 #include "vk/image_file.h"
@@ -15,6 +17,7 @@
 #include <fstream>
 #include <map>
 #include <regex>
+#include <sstream>
 
 namespace {
 
@@ -387,6 +390,8 @@ TEST(Cli, BenchWritesMedianAndP95PerPass) {
   nlohmann::json json = nlohmann::json::parse(file);
   EXPECT_FALSE(json["device"].get<std::string>().empty());
   EXPECT_FALSE(json["driver"].get<std::string>().empty());
+  EXPECT_EQ(json["host"], app::hostJson(app::thisHost()));
+  EXPECT_NE(result.output.find("\nhost: " + app::hostLine(app::thisHost()) + "\n"), std::string::npos) << result.output;
   EXPECT_EQ(json["strands"], 300);
   EXPECT_EQ(json["particles"], 300 * 16);
   EXPECT_EQ(json["substeps"], 4);
@@ -469,6 +474,7 @@ TEST(Cli, BenchSweepWritesTheStableJson) {
   nlohmann::json sweep = nlohmann::json::parse(file);
   EXPECT_FALSE(sweep["device"].get<std::string>().empty());
   EXPECT_FALSE(sweep["driver"].get<std::string>().empty());
+  EXPECT_EQ(sweep["host"], app::hostJson(app::thisHost()));
   EXPECT_GT(sweep["bandwidth_probe_bytes_per_second"].get<double>(), 1e8);
   EXPECT_EQ(sweep["cpu_seconds"], 10.0);
   // The settings every row shares: the built-in scene's solver, and the MSAA asked for.
@@ -489,7 +495,10 @@ TEST(Cli, BenchSweepWritesTheStableJson) {
     EXPECT_EQ(row["cpu_frames"], 3);      // every one the GPU timed, within the budget
   }
   std::string stem = path.substr(0, path.size() - 5);
-  EXPECT_TRUE(std::ifstream(stem + ".md").good());
+  std::stringstream markdown;
+  markdown << std::ifstream(stem + ".md").rdbuf();
+  EXPECT_NE(markdown.str().find(", host: " + app::hostLine(app::thisHost()) + "\n"), std::string::npos)
+      << markdown.str();
   vk::Rgba8Image plot;
   std::string error;
   EXPECT_TRUE(vk::readPng(stem + "_simulation.png", plot, error)) << error;
@@ -502,6 +511,21 @@ TEST(Cli, BenchSweepWritesTheStableJson) {
     ++expansions[row["expansion"].get<std::string>()];
   }
   EXPECT_EQ(expansions, (std::map<std::string, int>{{"geometry", 2}, {"vertex", 2}, {"compute", 2}}));
+}
+
+// The reports name the host's CPU (on lavapipe, the device itself): /proc/cpuinfo's first model
+// name, with the family and model numbers that a virtual machine's bare name hides.
+TEST(Host, CpuNameIsTheFirstModelNameWithItsFamilyAndModel) {
+  const char* kvm = "processor\t: 0\nvendor_id\t: AuthenticAMD\ncpu family\t: 23\nmodel\t\t: 1\n"
+                    "model name\t: AMD EPYC\nstepping\t: 2\n\nprocessor\t: 1\ncpu family\t: 25\nmodel\t\t: 17\n"
+                    "model name\t: AMD EPYC 9654\n";
+  EXPECT_EQ(app::cpuNameFromCpuinfo(kvm), "AMD EPYC (family 23, model 1)");
+  EXPECT_EQ(app::cpuNameFromCpuinfo("model name : Some CPU @ 3.0GHz  \r\n"), "Some CPU @ 3.0GHz");
+  // arm64 names no model; neither does an empty or unreadable file.
+  EXPECT_EQ(app::cpuNameFromCpuinfo("processor\t: 0\nBogoMIPS\t: 50.00\nCPU implementer\t: 0x41\nCPU part\t: 0xd0c\n"),
+            "unknown");
+  EXPECT_EQ(app::cpuNameFromCpuinfo(""), "unknown");
+  EXPECT_EQ(app::cpuNameFromCpuinfo("model name\t:\n"), "unknown");
 }
 
 TEST(Cli, ViewPresentsFramesInARealWindowWithoutValidationMessages) {
@@ -544,6 +568,7 @@ TEST(Study, QuickGridWritesConsistentReports) {
   std::ifstream file(dir + "/study.json");
   nlohmann::json study = nlohmann::json::parse(file);
   EXPECT_FALSE(study["device"].get<std::string>().empty());
+  EXPECT_EQ(study["host"], app::hostJson(app::thisHost()));
   ASSERT_EQ(study["runs"].size(), 105u);
   std::map<std::string, std::map<uint32_t, double>> pendulum; // family -> substeps -> E_pos
   for (const auto& run : study["runs"]) {

@@ -2,6 +2,7 @@
 #include "commands.h"
 
 #include "app.h"
+#include "host.h"
 #include "stats.h"
 
 #include "hair/scene_file.h"
@@ -20,7 +21,7 @@ int startApp(App& app, const AppOptions& options, const std::string& command) {
   std::string error;
   Created created = createApp(app, options, error);
   if (created == Created::Ok) {
-    std::printf("device: %s (%s)\n", app.context.deviceName.c_str(), app.context.driverName.c_str());
+    printDeviceAndHost(app.context);
     return -1;
   }
   std::fprintf(stderr, "strands %s: %s\n", command.c_str(), error.c_str());
@@ -263,6 +264,7 @@ int runBench(const Options& options) {
   nlohmann::json result;
   result["device"] = app.context.deviceName;
   result["driver"] = app.context.driverName;
+  result["host"] = hostJson(thisHost());
   result["strands"] = app.assets.strands.strandCount();
   result["particles"] = app.assets.strands.particleCount();
   result["substeps"] = hair::effectiveSubsteps(app.scene.solver); // what each frame takes, the guard's included

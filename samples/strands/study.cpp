@@ -3,6 +3,7 @@
 
 #include "app.h"
 #include "commands.h"
+#include "host.h"
 #include "plot.h"
 #include "stats.h"
 
@@ -357,8 +358,9 @@ bool writePlots(const std::vector<StudyResult>& results, const std::vector<Study
       plot.title = c.name + (byProjections ? ": error against projections per frame" : ": error against GPU time");
       plot.xLabel = byProjections ? "constraint projections per frame" : "GPU ms per frame (median)";
       plot.yLabel = headlineName(c);
-      plot.caption = {caption[0], std::to_string(kCopies) + " strands x " + std::to_string(c.strand.size()) +
-                                      " particles per run, " + std::to_string(c.frames) + " frames at 60 Hz; tolerance 1e-2"};
+      plot.caption = caption;
+      plot.caption.push_back(std::to_string(kCopies) + " strands x " + std::to_string(c.strand.size()) +
+                             " particles per run, " + std::to_string(c.frames) + " frames at 60 Hz; tolerance 1e-2");
       plot.tolerance = kTolerance;
       std::map<std::string, PlotSeries> series;
       for (const StudyResult& r : results) {
@@ -376,16 +378,18 @@ bool writePlots(const std::vector<StudyResult>& results, const std::vector<Study
 
 bool writeOutputs(const std::vector<StudyResult>& results, const std::vector<StudyCase>& cases,
                   const vk::Context& context, const std::string& dir, std::string& error) {
-  std::string device = context.deviceName + " (" + context.driverName + ")";
+  Host host = thisHost();
+  std::vector<std::string> caption = {context.deviceName + " (" + context.driverName + ")", "host: " + hostLine(host)};
   nlohmann::json json = {{"device", context.deviceName}, {"driver", context.driverName},
-                         {"strands_per_run", kCopies}, {"tolerance", kTolerance}, {"runs", nlohmann::json::array()}};
+                         {"host", hostJson(host)},       {"strands_per_run", kCopies},
+                         {"tolerance", kTolerance},      {"runs", nlohmann::json::array()}};
   for (const StudyResult& r : results) json["runs"].push_back(resultJson(r));
   for (const StudyCase& c : cases)
-    if (const StudyResult* best = cheapestUnderTolerance(results, c.name)) json["cheapest_under_tolerance"][c.name] = resultJson(*best);
-  std::vector<std::string> caption = {device};
+    if (const StudyResult* best = cheapestUnderTolerance(results, c.name))
+      json["cheapest_under_tolerance"][c.name] = resultJson(*best);
   std::vector<std::string> paths = outputPaths(dir, cases);
   return writeFileAtomic(paths[0], json.dump(2) + "\n", error) && writeFileAtomic(paths[1], csvOf(results), error) &&
-         writeFileAtomic(paths[2], markdownOf(results, cases, device), error) &&
+         writeFileAtomic(paths[2], markdownOf(results, cases, caption[0] + ", " + caption[1]), error) &&
          writePlots(results, cases, dir, caption, error);
 }
 
@@ -414,7 +418,7 @@ int runStudy(const Options& options) {
     vk::destroyContext(context);
     return options.context.deviceIndex >= 0 ? kExitUsage : kExitFailure;
   }
-  std::printf("device: %s (%s)\n", context.deviceName.c_str(), context.driverName.c_str());
+  printDeviceAndHost(context);
   std::vector<StudyConfig> configs = studyConfigs(options.quick);
   std::vector<StudyResult> results;
   size_t total = cases.size() * configs.size(), done = 0;

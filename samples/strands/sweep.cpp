@@ -3,6 +3,7 @@
 
 #include "app.h"
 #include "commands.h"
+#include "host.h"
 #include "plot.h"
 #include "stats.h"
 
@@ -134,10 +135,17 @@ Row runRow(const Options& options, hair::Scene scene, bool render, double bandwi
   return row;
 }
 
+// What the tables and the plot were measured on: "device (driver)", and the host.
+std::string deviceOf(const nlohmann::json& sweep) {
+  return sweep["device"].get<std::string>() + " (" + sweep["driver"].get<std::string>() + ")";
+}
+std::string hostOf(const nlohmann::json& sweep) {
+  return "host: " + hostLine({sweep["host"]["cpu"].get<std::string>(), sweep["host"]["logical_cpus"].get<unsigned>()});
+}
+
 std::string markdownOf(const nlohmann::json& sweep) {
   char line[256];
-  std::string md = "# strands bench --sweep\n\n" + sweep["device"].get<std::string>() + " (" +
-                   sweep["driver"].get<std::string>() + ")\n\n";
+  std::string md = "# strands bench --sweep\n\n" + deviceOf(sweep) + ", " + hostOf(sweep) + "\n\n";
   std::snprintf(line, sizeof(line),
                 "Bandwidth probe (256 MiB copy): %.2f GB/s.\n\n## Simulation\n\nCPU: the same DFTL step (the "
                 "reference, in float), timing the GPU's frames.\n\n",
@@ -171,7 +179,7 @@ LogLogPlot scalingPlot(const nlohmann::json& sweep) {
   plot.title = "simulation: GPU ms per frame against particles";
   plot.xLabel = "particles";
   plot.yLabel = "ms per frame (median)";
-  plot.caption = {sweep["device"].get<std::string>() + " (" + sweep["driver"].get<std::string>() + ")",
+  plot.caption = {deviceOf(sweep), hostOf(sweep),
                   "DFTL, default scene settings; CPU: the same step in float on one thread"};
   std::map<int, PlotSeries> gpu, cpu;
   for (const auto& r : sweep["simulation"]) {
@@ -223,6 +231,7 @@ int runSweep(const Options& options) {
   double bandwidth = probeBandwidthBytesPerSecond(context);
   nlohmann::json result = {{"device", context.deviceName},
                            {"driver", context.driverName},
+                           {"host", hostJson(thisHost())},
                            {"bandwidth_probe_bytes_per_second", bandwidth},
                            // What every row shares (the built-in scene, with the solver and output
                            // flags given); each row then sets its counts, size and path.
@@ -230,8 +239,8 @@ int runSweep(const Options& options) {
                            {"cpu_seconds", options.cpuSeconds}, // each row's CPU baseline budget
                            {"simulation", nlohmann::json::array()},
                            {"rendering", nlohmann::json::array()}};
-  std::printf("device: %s (%s)\nbandwidth probe (256 MiB copy): %.2f GB/s\n", context.deviceName.c_str(),
-              context.driverName.c_str(), bandwidth * 1e-9);
+  printDeviceAndHost(context);
+  std::printf("bandwidth probe (256 MiB copy): %.2f GB/s\n", bandwidth * 1e-9);
   vk::destroyContext(context);
 
   std::vector<uint32_t> strandCounts = options.quick
