@@ -51,8 +51,12 @@ std::string hostLine(const Host& host) {
   return host.cpu + ", " + std::to_string(host.logicalCpus) + " logical CPU" + (host.logicalCpus == 1 ? "" : "s");
 }
 
+std::string deviceLine(const std::string& device, const std::string& driver) {
+  return device + " (" + driver + ")";
+}
+
 void printDeviceAndHost(const vk::Context& context) {
-  std::printf("device: %s (%s)\nhost: %s\n", context.deviceName.c_str(), context.driverName.c_str(),
+  std::printf("device: %s\nhost: %s\n", deviceLine(context.deviceName, context.driverName).c_str(),
               hostLine(thisHost()).c_str());
 }
 

@@ -27,6 +27,9 @@ nlohmann::json hostJson(const Host& host);
 // "AMD EPYC (family 23, model 1), 2 logical CPUs"
 std::string hostLine(const Host& host);
 
+// "llvmpipe (LLVM 15.0.6, 256 bits) (llvmpipe Mesa 22.3.6 (LLVM 15.0.6))": the device and its driver.
+std::string deviceLine(const std::string& device, const std::string& driver);
+
 // Prints the device and the host, as every command that times or renders starts.
 void printDeviceAndHost(const vk::Context& context);
 

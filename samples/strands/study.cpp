@@ -379,7 +379,7 @@ bool writePlots(const std::vector<StudyResult>& results, const std::vector<Study
 bool writeOutputs(const std::vector<StudyResult>& results, const std::vector<StudyCase>& cases,
                   const vk::Context& context, const std::string& dir, std::string& error) {
   Host host = thisHost();
-  std::vector<std::string> caption = {context.deviceName + " (" + context.driverName + ")", "host: " + hostLine(host)};
+  std::vector<std::string> caption = {deviceLine(context.deviceName, context.driverName), "host: " + hostLine(host)};
   nlohmann::json json = {{"device", context.deviceName}, {"driver", context.driverName},
                          {"host", hostJson(host)},       {"strands_per_run", kCopies},
                          {"tolerance", kTolerance},      {"runs", nlohmann::json::array()}};

@@ -137,7 +137,7 @@ Row runRow(const Options& options, hair::Scene scene, bool render, double bandwi
 
 // What the tables and the plot were measured on: "device (driver)", and the host.
 std::string deviceOf(const nlohmann::json& sweep) {
-  return sweep["device"].get<std::string>() + " (" + sweep["driver"].get<std::string>() + ")";
+  return deviceLine(sweep["device"].get<std::string>(), sweep["driver"].get<std::string>());
 }
 std::string hostOf(const nlohmann::json& sweep) {
   return "host: " + hostLine({sweep["host"]["cpu"].get<std::string>(), sweep["host"]["logical_cpus"].get<unsigned>()});
