@@ -123,6 +123,7 @@ SHARED_CONST kSpecChunked = 10;        // simulate.comp, DFTL: 1 = a frame has m
 SHARED_CONST kSpecLoopProbe = 11;      // simulate.comp and the compute rasterizer: 1 = run the loop probe
 SHARED_CONST kSpecCreases = 12; // simulate_colliders.comp, DFTL: 1 = two spheres overlap, 2 = three (leaveCrease)
 SHARED_CONST kSpecPinned = 13;  // simulate.comp: 1 = some strand pins more particles than its root (Strand)
+SHARED_CONST kSpecSubpixelBits = 14;   // the compute rasterizer: the device's subPixelPrecisionBits (its grid)
 SHARED_CONST kMaxStages = 4;           // more stages would cost lavapipe compile time for little gain
 SHARED_CONST kMaxColliders = 64;       // a scene lists at most this many spheres
 SHARED_CONST kFoundSpheresMax = 16;    // DFTL finds the spheres a particle touches up to this many (simulate_dftl.glsl)

@@ -28,7 +28,8 @@
 //
 // Differences from the fixed-function path: a segment with a corner behind the eye (w <= 0) is
 // dropped rather than clipped; edges are inclusive (a sample on the edge two triangles share is
-// tested by both, to the same effect); positions are not snapped to a sub-pixel grid.
+// tested by both, to the same effect); the corners are snapped to the device's sub-pixel grid, but
+// depth is interpolated here, not by the device's formula.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
@@ -37,6 +38,11 @@
 
 layout(local_size_x = kRasterLocalSize) in;
 layout(constant_id = 8) const uint kSamples = 4; // kSpecSamples: 1, 2, 4 or 8
+// kSpecSubpixelBits: the device's subPixelPrecisionBits. Fixed-function rasterization snaps a
+// vertex to a grid of 2^-bits pixel (llvmpipe: 8 bits, rounding to nearest), and so do the corners
+// here: against the geometry shader's image, the default scene's pixels more than 32 levels off
+// went from 0.42% to 0.35% with it (480x270, 4x, lavapipe), and every other comparison closer too.
+layout(constant_id = 14) const uint kSubpixelBits = 8;
 const uint kRunPixels = 32u / kSamples; // pixels whose samples fit one 32-bit mask
 
 layout(std430, binding = kBindingVisibility) buffer Visibility { uint64_t visibility[]; };
@@ -168,7 +174,8 @@ void rasterize(uint segment, uint box, uint share) {
                                  particleAttributes(particle[end]).rootDistance, i & 1);
     if (!(quad.clip.w > 0.0)) return;
     vec3 ndc = quad.clip.xyz / quad.clip.w;
-    corner[i] = vec3((ndc.xy * 0.5 + 0.5) * size, ndc.z);
+    float grid = float(1u << kSubpixelBits);
+    corner[i] = vec3(roundEven((ndc.xy * 0.5 + 0.5) * size * grid) / grid, ndc.z);
   }
   // The quad's bounds: a quad wholly nearer than the near plane or beyond the far one has no
   // sample in the depth range (its depths are the corners' blends), and one off the screen none on

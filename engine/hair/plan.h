@@ -86,8 +86,10 @@ bool headPassFree(const FramePlan& plan);
 uint64_t tileCount(uint32_t width, uint32_t height);
 
 // A planned pipeline's specialization constants by shader constant_id (shared.h kSpec*).
-// Pipelines are created with exactly the constants their plan lists, through this, so what
-// `strands plan` prints is what is compiled; a name no shader declares aborts with a message.
+// Pipelines are created with the constants their plan lists, through this, so what `strands plan`
+// prints is what is compiled, but for two that the device decides at creation: the loop probe
+// (kSpecLoopProbe, where the device caps loops) and the compute rasterizer's sub-pixel grid
+// (kSpecSubpixelBits). A name no shader declares aborts with a message.
 vk::SpecConstants specConstants(const PipelinePlan& pipeline);
 
 const char* solverName(SolverMethod method);

@@ -122,6 +122,8 @@ void createComputePipelines(const vk::Context& context, const FramePlan& plan, S
     VkShaderModule shader = vk::loadShader(context, planned.shaders.front());
     vk::SpecConstants constants = specConstants(planned);
     constants.set(gpu::kSpecLoopProbe, renderer.loopProbe.buffer ? 1u : 0u);
+    // The fixed-function rasterizer's sub-pixel grid, which the raster pass snaps the corners to.
+    constants.set(gpu::kSpecSubpixelBits, context.properties.limits.subPixelPrecisionBits);
     VkPipeline pipeline = vk::createComputePipeline(context, renderer.computeLayout, shader, constants);
     vkDestroyShaderModule(context.device, shader, nullptr);
     return pipeline;
