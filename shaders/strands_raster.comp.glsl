@@ -41,7 +41,7 @@ layout(constant_id = 8) const uint kSamples = 4; // kSpecSamples: 1, 2, 4 or 8
 // kSpecSubpixelBits: the device's subPixelPrecisionBits. Fixed-function rasterization snaps a
 // vertex to a grid of 2^-bits pixel (llvmpipe: 8 bits, rounding to nearest), and so do the corners
 // here: against the geometry shader's image, the default scene's pixels more than 32 levels off
-// went from 0.42% to 0.35% with it (480x270, 4x, lavapipe), and every other comparison closer too.
+// went from 0.42% to 0.35% with it (480x270, 4x, lavapipe), and no other comparison moved away.
 layout(constant_id = 14) const uint kSubpixelBits = 8;
 const uint kRunPixels = 32u / kSamples; // pixels whose samples fit one 32-bit mask
 
