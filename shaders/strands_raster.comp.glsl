@@ -41,7 +41,7 @@ layout(constant_id = 8) const uint kSamples = 4; // kSpecSamples: 1, 2, 4 or 8
 // kSpecSubpixelBits: the device's subPixelPrecisionBits. Fixed-function rasterization snaps a
 // vertex to a grid of 2^-bits pixel (llvmpipe: 8 bits, rounding to nearest), and so do the corners
 // here: against the geometry shader's image, the default scene's pixels more than 32 levels off
-// went from 0.42% to 0.35% with it (480x270, 4x, lavapipe), and no other comparison moved away.
+// are 0.0039% with it and 0.0131% without (480x270, 4x, lavapipe; setUp's depth planes as they are).
 layout(constant_id = 14) const uint kSubpixelBits = 8;
 const uint kRunPixels = 32u / kSamples; // pixels whose samples fit one 32-bit mask
 
@@ -86,7 +86,8 @@ struct Triangle {
 };
 
 Triangle setUp(vec3 p0, vec3 p1, vec3 p2) {
-  float area = (p1.x - p0.x) * (p2.y - p0.y) - (p1.y - p0.y) * (p2.x - p0.x);
+  float dx10 = p1.x - p0.x, dy10 = p1.y - p0.y, dx20 = p2.x - p0.x, dy20 = p2.y - p0.y;
+  float area = dx10 * dy20 - dy10 * dx20;
   Triangle t;
   if (area == 0.0) {
     t.a = vec3(0.0, 0.0, -1.0);
@@ -97,10 +98,17 @@ Triangle setUp(vec3 p0, vec3 p1, vec3 p2) {
   // Edge functions of the edges opposite each corner, scaled so the corner itself gives 1.
   vec3 e0 = vec3(p1.y - p2.y, p2.x - p1.x, p1.x * p2.y - p2.x * p1.y) * inverse;
   vec3 e1 = vec3(p2.y - p0.y, p0.x - p2.x, p2.x * p0.y - p0.x * p2.y) * inverse;
-  vec3 e2 = vec3(0.0, 0.0, 1.0) - e0 - e1;
   t.a = e0;
   t.b = e1;
-  t.z = e0 * p0.z + e1 * p1.z + e2 * p2.z;
+  // The depth as fixed-function set-up makes it: gradients from the corners' differences, and a
+  // plane through the first corner. The barycentric planes' blend (e0 z0 + e1 z1 + e2 z2) is the
+  // same plane in exact arithmetic, but its terms, some thousands for a triangle a fraction of a
+  // pixel wide, cancel, and near-ties between strands then went the other way: against the
+  // geometry shader's image, 0.354% of the default scene's pixels were more than 32 levels off,
+  // and 0.0039% this way (480x270, 4x, lavapipe).
+  float dz10 = p1.z - p0.z, dz20 = p2.z - p0.z;
+  float dzdx = (dz10 * dy20 - dz20 * dy10) * inverse, dzdy = (dz20 * dx10 - dz10 * dx20) * inverse;
+  t.z = vec3(dzdx, dzdy, p0.z - (dzdx * p0.x + dzdy * p0.y));
   return t;
 }
 

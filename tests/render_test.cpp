@@ -137,9 +137,12 @@ TEST(Render, SintelSceneMatchesTheReferenceImage) {
   EXPECT_GT(coverage(image), 0.2);
 }
 
-// The compute rasterizer draws the geometry shader's quads at the same sample positions and keeps
-// the nearest per sample, so the images differ only where two depths tie within rounding: hair
-// roots on the scalp and crossing strands, which the two paths may resolve either way.
+// The compute rasterizer draws the geometry shader's quads at the same sample positions, with the
+// corners on the device's sub-pixel grid and depth planes set up as fixed-function set-up makes
+// them, and keeps the nearest per sample, so the images differ only where two depths tie within
+// rounding, which the two paths may resolve either way. The tolerances hold it to that: before
+// the grid and the planes, the default scene was 0.83-0.85 levels and 0.35-0.42% of pixels over 32
+// off (the figures below are of lavapipe on an AMD EPYC, family 23 model 1, 2026-12-22).
 struct Tolerance {
   double meanLevels;
   double fractionAbove32;
@@ -162,12 +165,12 @@ void expectComputeMatchesGeometry(hair::Scene scene, Tolerance tolerance, const 
   EXPECT_NEAR(coverage(compute), coverage(geometry), tolerance.coverage);
 }
 
-// Measured on lavapipe: mean 0.83 levels, 0.35% of pixels over 32 (the reference test's tolerance).
+// Measured: mean 0.067 levels, 0.0039% of pixels over 32.
 TEST(Render, ComputeRasterizerMatchesTheGeometryShader) {
-  expectComputeMatchesGeometry(hair::defaultScene(), {1.0, 0.005}, "default");
+  expectComputeMatchesGeometry(hair::defaultScene(), {0.25, 0.0005}, "default");
 }
 
-// A glTF head and TressFX hair. Measured: mean 0.044 levels, 0.007% over 32.
+// A glTF head and TressFX hair. Measured: mean 0.039 levels, 0.0023% over 32.
 TEST(Render, ComputeRasterizerMatchesTheGeometryShaderOnSintel) {
   std::string absent;
   hair::Scene scene = sintelScene(absent);
@@ -176,29 +179,29 @@ TEST(Render, ComputeRasterizerMatchesTheGeometryShaderOnSintel) {
 }
 
 // One sample per pixel (the single-sample resolve): a tie resolved the other way changes a whole
-// pixel, not a quarter of it. Measured: mean 1.11 levels, 0.97% over 32.
+// pixel, not a quarter of it. Measured: mean 0.025 levels, 0.0093% over 32.
 TEST(Render, ComputeRasterizerMatchesTheGeometryShaderWithoutMsaa) {
   hair::Scene scene = hair::defaultScene();
   scene.msaa = 1;
-  expectComputeMatchesGeometry(scene, {2.0, 0.02}, "one_sample");
+  expectComputeMatchesGeometry(scene, {0.25, 0.001}, "one_sample");
 }
 
 // Strands twenty times wider than the default scene's, about 14 pixels at the root here, so that
 // a column's span is longer than the raster pass's runs of 32 / samples pixels (8 at 4x; lavapipe
-// offers 1 and 4 samples). Measured: mean 0.34 levels, 0.08% over 32.
+// offers 1 and 4 samples). Measured: mean 0.251 levels, 0.0285% over 32.
 TEST(Render, ComputeRasterizerMatchesTheGeometryShaderWithWideStrands) {
   hair::Scene scene = hair::defaultScene();
   scene.strands.count = 1500;
   scene.material.rootWidthMeters *= 20.0;
   scene.material.tipWidthMeters *= 20.0;
-  expectComputeMatchesGeometry(scene, {1.0, 0.005}, "wide_strands");
+  expectComputeMatchesGeometry(scene, {0.5, 0.002}, "wide_strands");
 }
 
 // A close-up of strands ten times the default width: segments hundreds of pixels long and wide,
 // whose walks lavapipe would cut short (it ends a shader invocation's loops after 65535 passes);
 // the raster pass defers them to the chunk pass in boxes. Without that: mean 6.3 levels here (and
 // at 1280x720 with a 20-degree view, 20.4 levels and 29% of pixels over 32, the nearest strand
-// mostly missing). Measured: mean 0.148 levels, none over 32. The dark hair lies near the
+// mostly missing). Measured: mean 0.094 levels, none over 32. The dark hair lies near the
 // background test's threshold, so coverage moves by 0.4% with differences of 2 levels.
 hair::Scene closeUpScene() {
   hair::Scene scene = hair::defaultScene();
