@@ -28,8 +28,8 @@
 //
 // Differences from the fixed-function path: a segment with a corner behind the eye (w <= 0) is
 // dropped rather than clipped; edges are inclusive (a sample on the edge two triangles share is
-// tested by both, to the same effect); the corners are snapped to the device's sub-pixel grid, but
-// depth is interpolated here, not by the device's formula.
+// tested by both, to the same effect). As there, the corners are snapped to the device's sub-pixel
+// grid and the depth planes set up through a corner (setUp), but in this code's arithmetic.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 #extension GL_EXT_shader_explicit_arithmetic_types_int64 : require
@@ -97,7 +97,7 @@ Triangle setUp(vec3 p0, vec3 p1, vec3 p2) {
   float inverse = 1.0 / area;
   // Edge functions of the edges opposite each corner, scaled so the corner itself gives 1.
   vec3 e0 = vec3(p1.y - p2.y, p2.x - p1.x, p1.x * p2.y - p2.x * p1.y) * inverse;
-  vec3 e1 = vec3(p2.y - p0.y, p0.x - p2.x, p2.x * p0.y - p0.x * p2.y) * inverse;
+  vec3 e1 = vec3(dy20, -dx20, p2.x * p0.y - p0.x * p2.y) * inverse;
   t.a = e0;
   t.b = e1;
   // The depth as fixed-function set-up makes it: gradients from the corners' differences, and a
