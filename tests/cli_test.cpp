@@ -3,6 +3,7 @@
 #include "support.h"
 
 #include "host.h"
+#include "sweep.h"
 
 #include <nlohmann/json.hpp>
 
@@ -499,9 +500,6 @@ TEST(Cli, BenchSweepWritesTheStableJson) {
   markdown << std::ifstream(stem + ".md").rdbuf();
   EXPECT_NE(markdown.str().find(", host: " + app::hostLine(app::thisHost()) + "\n"), std::string::npos)
       << markdown.str();
-  vk::Rgba8Image plot;
-  std::string error;
-  EXPECT_TRUE(vk::readPng(stem + "_simulation.png", plot, error)) << error;
   ASSERT_EQ(sweep["rendering"].size(), 6u); // quick: 1k strands x 2 resolutions x 3 expansions
   std::map<std::string, int> expansions;
   for (const auto& row : sweep["rendering"]) {
@@ -509,8 +507,37 @@ TEST(Cli, BenchSweepWritesTheStableJson) {
                             "bandwidth_fraction"})
       ASSERT_TRUE(row.contains(key)) << key;
     ++expansions[row["expansion"].get<std::string>()];
+    // The markdown's row ends with its particles per second and its bandwidth fraction.
+    char tail[64];
+    std::snprintf(tail, sizeof(tail), " | %.3g | %.1f%% |\n", row["particles_per_second"].get<double>(),
+                  100.0 * row["bandwidth_fraction"].get<double>());
+    EXPECT_NE(markdown.str().find(tail), std::string::npos) << tail << markdown.str();
   }
   EXPECT_EQ(expansions, (std::map<std::string, int>{{"geometry", 2}, {"vertex", 2}, {"compute", 2}}));
+
+  // The plots are of the JSON's rows: the rendering one has a curve for each path and size, through
+  // the rows' medians, and both PNGs are those plots, pixel for pixel.
+  app::LogLogPlot rendering = app::sweepRenderingPlot(sweep);
+  ASSERT_EQ(rendering.series.size(), 6u);
+  for (size_t i = 0; i < 6; ++i) {
+    const auto& row = sweep["rendering"][i];
+    std::string name = row["expansion"].get<std::string>() + ", " + std::to_string(row["width"].get<int>()) + "x" +
+                       std::to_string(row["height"].get<int>()) + ", 4x MSAA";
+    EXPECT_EQ(rendering.series[i].name, name);
+    EXPECT_EQ(rendering.series[i].x, std::vector<double>{1000.0});
+    EXPECT_EQ(rendering.series[i].y, std::vector<double>{row["median_ms"].get<double>()});
+  }
+  EXPECT_EQ(rendering.caption.back(), "the built-in scene's hair and camera, 16 particles per strand");
+  for (auto [file, plot] :
+       {std::pair{"_simulation.png", app::sweepSimulationPlot(sweep)}, std::pair{"_rendering.png", rendering}}) {
+    vk::Rgba8Image image;
+    std::string error;
+    ASSERT_TRUE(vk::readPng(stem + file, image, error)) << error;
+    vk::Rgba8Image expected = app::renderLogLogPlot(plot);
+    EXPECT_EQ(image.width, expected.width);
+    EXPECT_EQ(image.height, expected.height);
+    EXPECT_TRUE(image.texels == expected.texels) << file;
+  }
 }
 
 // The reports name the host's CPU (on lavapipe, the device itself): /proc/cpuinfo's first model

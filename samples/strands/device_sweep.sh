@@ -7,7 +7,8 @@
 #   here, once:  make build && samples/strands/device_sweep.sh prepare
 #                (fills .gpu/: the strands binary, its SPIR-V and the .debs; .gpu/ is git-ignored)
 #   there:       samples/strands/device_sweep.sh run OUT_DIR
-#                (with .gpu carried; writes sweep.json, sweep.md, sweep_simulation.png and the logs)
+#                (with .gpu carried; writes sweep.json, sweep.md, sweep_simulation.png, sweep_rendering.png,
+#                million.json, the two logs and machine.txt: eight files, the most the device tool brings back)
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 
@@ -32,11 +33,12 @@ run)
     cp -L .gpu/root/usr/lib/x86_64-linux-gnu/"$lib" .gpu/lib/ 2>/dev/null || echo "missing there and not packed: $lib" >&2
   done
   export LD_LIBRARY_PATH="$PWD/.gpu/lib${LD_LIBRARY_PATH:+:$LD_LIBRARY_PATH}"
-  ldd .gpu/strands > "$out/ldd.txt"
   icd=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
   if [ -f "$icd" ]; then export VK_DRIVER_FILES="$icd"; fi
   export STRANDS_SHADER_DIR="$PWD/.gpu/shaders"
-  nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv > "$out/nvidia-smi.csv" 2>&1 || true
+  # The GPU and its driver, and where each library the binary loads came from.
+  { nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv || true; echo; ldd .gpu/strands; } \
+    > "$out/machine.txt" 2>&1
   # The CPU baseline's budget (10 s a row, --cpu-seconds) keeps the sweep's million-strand rows,
   # whose CPU frames take seconds each on one thread, within the device call's time.
   .gpu/strands bench --sweep --json "$out/sweep.json" 2>&1 | tee "$out/sweep.log"

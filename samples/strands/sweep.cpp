@@ -162,25 +162,34 @@ std::string markdownOf(const nlohmann::json& sweep) {
                   r["cpu_all_threads_ms"].get<double>(), r["gpu_speedup_over_1thread"].get<double>());
     md += line;
   }
-  md += "\n## Rendering\n\n| strands | width | height | MSAA | expansion | median ms | p95 ms "
-        "|\n|---|---|---|---|---|---|---|\n";
+  md += "\n## Rendering\n\n| strands | width | height | MSAA | expansion | median ms | p95 ms | particles/s | "
+        "bandwidth |\n|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : sweep["rendering"]) {
-    std::snprintf(line, sizeof(line), "| %d | %d | %d | %d | %s | %.3f | %.3f |\n", r["strands"].get<int>(),
-                  r["width"].get<int>(), r["height"].get<int>(), r["msaa_samples"].get<int>(),
-                  r["expansion"].get<std::string>().c_str(), r["median_ms"].get<double>(), r["p95_ms"].get<double>());
+    std::snprintf(line, sizeof(line), "| %d | %d | %d | %d | %s | %.3f | %.3f | %.3g | %.1f%% |\n",
+                  r["strands"].get<int>(), r["width"].get<int>(), r["height"].get<int>(), r["msaa_samples"].get<int>(),
+                  r["expansion"].get<std::string>().c_str(), r["median_ms"].get<double>(), r["p95_ms"].get<double>(),
+                  r["particles_per_second"].get<double>(), 100.0 * r["bandwidth_fraction"].get<double>());
     md += line;
   }
   return md;
 }
 
-// GPU ms against particles, one curve per particles-per-strand (scaling), with the CPU baseline.
-LogLogPlot scalingPlot(const nlohmann::json& sweep) {
+// A plot of the sweep's median ms per frame, with what it was measured on and `note` under it.
+LogLogPlot millisecondsPlot(const nlohmann::json& sweep, const std::string& title, const std::string& xLabel,
+                            const std::string& note) {
   LogLogPlot plot;
-  plot.title = "simulation: GPU ms per frame against particles";
-  plot.xLabel = "particles";
+  plot.title = title;
+  plot.xLabel = xLabel;
   plot.yLabel = "ms per frame (median)";
-  plot.caption = {deviceOf(sweep), hostOf(sweep),
-                  "DFTL, default scene settings; CPU: the same step in float on one thread"};
+  plot.caption = {deviceOf(sweep), hostOf(sweep), note};
+  return plot;
+}
+
+} // namespace
+
+LogLogPlot sweepSimulationPlot(const nlohmann::json& sweep) {
+  LogLogPlot plot = millisecondsPlot(sweep, "simulation: GPU ms per frame against particles", "particles",
+                                     "DFTL, default scene settings; CPU: the same step in float on one thread");
   std::map<int, PlotSeries> gpu, cpu;
   for (const auto& r : sweep["simulation"]) {
     int perStrand = r["particles_per_strand"].get<int>();
@@ -200,15 +209,40 @@ LogLogPlot scalingPlot(const nlohmann::json& sweep) {
   return plot;
 }
 
-// What --json FILE writes: FILE, and beside it STEM.md and STEM_simulation.png (STEM: FILE less .json).
+LogLogPlot sweepRenderingPlot(const nlohmann::json& sweep) {
+  LogLogPlot plot =
+      millisecondsPlot(sweep, "rendering: GPU ms per frame against strands", "strands",
+                       "the built-in scene's hair and camera, " +
+                           std::to_string(sweep["scene"]["strands"]["particles"].get<int>()) + " particles per strand");
+  std::vector<std::string> order; // the rows' order: geometry, vertex, compute at each size
+  std::map<std::string, PlotSeries> series;
+  for (const auto& r : sweep["rendering"]) {
+    std::string name = r["expansion"].get<std::string>() + ", " + std::to_string(r["width"].get<int>()) + "x" +
+                       std::to_string(r["height"].get<int>()) + ", " + std::to_string(r["msaa_samples"].get<int>()) +
+                       "x MSAA";
+    if (!series.count(name)) order.push_back(name);
+    PlotSeries& s = series[name];
+    s.name = name;
+    s.x.push_back(r["strands"].get<double>());
+    s.y.push_back(r["median_ms"].get<double>());
+  }
+  for (const std::string& name : order)
+    plot.series.push_back(series[name]);
+  return plot;
+}
+
+namespace {
+
+// What --json FILE writes: FILE, and beside it STEM.md, STEM_simulation.png and STEM_rendering.png
+// (STEM: FILE less .json).
 struct SweepOutputs {
-  std::string json, markdown, plot;
+  std::string json, markdown, simulationPlot, renderingPlot;
 };
 
 SweepOutputs sweepOutputs(const std::string& json) {
   bool suffix = json.size() > 5 && json.substr(json.size() - 5) == ".json";
   std::string stem = suffix ? json.substr(0, json.size() - 5) : json;
-  return {json, stem + ".md", stem + "_simulation.png"};
+  return {json, stem + ".md", stem + "_simulation.png", stem + "_rendering.png"};
 }
 
 } // namespace
@@ -224,7 +258,9 @@ int runSweep(const Options& options) {
   }
   // Every output, before the rows run.
   SweepOutputs outputs = options.json.empty() ? SweepOutputs{} : sweepOutputs(options.json);
-  if (int status = refuseUnwritable({outputs.json, outputs.markdown, outputs.plot}, "bench"); status >= 0) {
+  if (int status =
+          refuseUnwritable({outputs.json, outputs.markdown, outputs.simulationPlot, outputs.renderingPlot}, "bench");
+      status >= 0) {
     vk::destroyContext(context);
     return status;
   }
@@ -289,11 +325,13 @@ int runSweep(const Options& options) {
       return kExitFailure;
     }
     if (!writeFileAtomic(outputs.markdown, markdownOf(result), error) ||
-        !writeLogLogPlot(outputs.plot, scalingPlot(result), error)) {
+        !writeLogLogPlot(outputs.simulationPlot, sweepSimulationPlot(result), error) ||
+        !writeLogLogPlot(outputs.renderingPlot, sweepRenderingPlot(result), error)) {
       std::fprintf(stderr, "strands bench: %s\n", error.c_str());
       return kExitFailure;
     }
-    std::printf("wrote %s, %s and %s\n", outputs.json.c_str(), outputs.markdown.c_str(), outputs.plot.c_str());
+    std::printf("wrote %s, %s, %s and %s\n", outputs.json.c_str(), outputs.markdown.c_str(),
+                outputs.simulationPlot.c_str(), outputs.renderingPlot.c_str());
   }
   return kExitOk;
 }

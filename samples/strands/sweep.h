@@ -4,9 +4,18 @@
 // bandwidth probe on the same device, and (simulation) the CPU baseline of the same step.
 #pragma once
 #include "cli.h"
+#include "plot.h"
+
+#include <nlohmann/json_fwd.hpp>
 
 namespace app {
 
 int runSweep(const Options& options);
+
+// The sweep's plots, from its JSON: the simulation's GPU ms against particles, a curve for each
+// particle count per strand, with the CPU baseline's on one thread; the rendering's GPU ms against
+// strands, a curve for each path, size and sample count, in the rows' order.
+LogLogPlot sweepSimulationPlot(const nlohmann::json& sweep);
+LogLogPlot sweepRenderingPlot(const nlohmann::json& sweep);
 
 } // namespace app
