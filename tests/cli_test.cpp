@@ -540,6 +540,14 @@ TEST(Cli, BenchSweepWritesTheStableJson) {
   }
 }
 
+// The sweep's rendering rows: what a CPU device can time in a sweep's minutes, and a GPU's sizes.
+TEST(Cli, BenchSweepRendersUpToAMillionStrandsOnAGpu) {
+  EXPECT_EQ(app::sweepRenderingStrandCounts(true, true), (std::vector<uint32_t>{1000}));
+  EXPECT_EQ(app::sweepRenderingStrandCounts(true, false), (std::vector<uint32_t>{1000}));
+  EXPECT_EQ(app::sweepRenderingStrandCounts(false, true), (std::vector<uint32_t>{1000, 10000}));
+  EXPECT_EQ(app::sweepRenderingStrandCounts(false, false), (std::vector<uint32_t>{1000, 10000, 100000, 1000000}));
+}
+
 // The reports name the host's CPU (on lavapipe, the device itself): /proc/cpuinfo's first model
 // name, with the family and model numbers that a virtual machine's bare name hides.
 TEST(Host, CpuNameIsTheFirstModelNameWithItsFamilyAndModel) {

@@ -231,6 +231,12 @@ LogLogPlot sweepRenderingPlot(const nlohmann::json& sweep) {
   return plot;
 }
 
+std::vector<uint32_t> sweepRenderingStrandCounts(bool quick, bool cpuDevice) {
+  if (quick) return {1000};
+  if (cpuDevice) return {1000, 10000};
+  return {1000, 10000, 100000, 1000000};
+}
+
 namespace {
 
 // What --json FILE writes: FILE, and beside it STEM.md, STEM_simulation.png and STEM_rendering.png
@@ -277,6 +283,7 @@ int runSweep(const Options& options) {
                            {"rendering", nlohmann::json::array()}};
   printDeviceAndHost(context);
   std::printf("bandwidth probe (256 MiB copy): %.2f GB/s\n", bandwidth * 1e-9);
+  bool cpuDevice = context.properties.deviceType == VK_PHYSICAL_DEVICE_TYPE_CPU;
   vk::destroyContext(context);
 
   std::vector<uint32_t> strandCounts = options.quick
@@ -303,7 +310,7 @@ int runSweep(const Options& options) {
   std::vector<std::pair<uint32_t, uint32_t>> sizes = {{640, 360}, {1280, 720}};
   // All three ways to draw the same quads, so that `--expansion auto` can be a measured choice per
   // device (the compute rasterizer's rows are skipped, with the reason, where it cannot run).
-  for (uint32_t count : options.quick ? std::vector<uint32_t>{1000} : std::vector<uint32_t>{1000, 10000})
+  for (uint32_t count : sweepRenderingStrandCounts(options.quick, cpuDevice))
     for (auto [width, height] : sizes)
       for (hair::Expansion expansion : {hair::Expansion::Geometry, hair::Expansion::Vertex, hair::Expansion::Compute}) {
         hair::Scene scene = options.scene;

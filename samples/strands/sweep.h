@@ -8,6 +8,9 @@
 
 #include <nlohmann/json_fwd.hpp>
 
+#include <cstdint>
+#include <vector>
+
 namespace app {
 
 int runSweep(const Options& options);
@@ -17,5 +20,9 @@ int runSweep(const Options& options);
 // strands, a curve for each path, size and sample count, in the rows' order.
 LogLogPlot sweepSimulationPlot(const nlohmann::json& sweep);
 LogLogPlot sweepRenderingPlot(const nlohmann::json& sweep);
+
+// The rendering rows' strand counts: 1k and 10k on a CPU device (lavapipe, where the geometry
+// shader takes seconds a frame at 10k strands), up to 1M on any other; 1k alone with --quick.
+std::vector<uint32_t> sweepRenderingStrandCounts(bool quick, bool cpuDevice);
 
 } // namespace app
