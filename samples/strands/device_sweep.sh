@@ -6,7 +6,8 @@
 #
 #   here, once:  make build && samples/strands/device_sweep.sh prepare
 #                (fills .gpu/: the strands binary, its SPIR-V and the .debs; .gpu/ is git-ignored)
-#   there:       samples/strands/device_sweep.sh run OUT_DIR
+#   there:       samples/strands/device_sweep.sh run OUT_DIR [SWEEP_OPTION ...]
+#                (the options go to `strands bench --sweep`: --quick for a dry run here, say)
 #                (with .gpu carried; writes sweep.json, sweep.md, sweep_simulation.png, sweep_rendering.png,
 #                million.json, the two logs and machine.txt: eight files, the most the device tool brings back)
 set -euo pipefail
@@ -23,7 +24,8 @@ prepare)
   du -sh .gpu
   ;;
 run)
-  out="${2:?usage: device_sweep.sh run OUT_DIR}"
+  out="${2:?usage: device_sweep.sh run OUT_DIR [SWEEP_OPTION ...]}"
+  shift 2
   mkdir -p "$out"
   # Only the libraries that machine lacks, from the .debs unpacked aside (unpacking over / can
   # replace its own newer versions).
@@ -39,16 +41,18 @@ run)
   # The GPU and its driver, and where each library the binary loads came from.
   { nvidia-smi --query-gpu=name,driver_version,memory.total --format=csv || true; echo; ldd .gpu/strands; } \
     > "$out/machine.txt" 2>&1
-  # The CPU baseline's budget (10 s a row, --cpu-seconds) keeps the sweep's million-strand rows,
-  # whose CPU frames take seconds each on one thread, within the device call's time.
-  .gpu/strands bench --sweep --json "$out/sweep.json" 2>&1 | tee "$out/sweep.log"
   # The headline size as a whole frame, each pass timed (1M strands x 32 particles,
-  # simulated and rendered at 1280x720 with 4x MSAA).
+  # simulated and rendered at 1280x720 with 4x MSAA): first, as it takes seconds where the sweep
+  # takes minutes, so a call cut short at its limit still has it.
   .gpu/strands bench --strands 1000000 --particles 32 --width 1280 --height 720 --msaa 4 --frames 60 \
-    --json "$out/million.json" 2>&1 | tee "$out/million.log"
+    --json "$out/million.json" 2>&1 | tee "$out/million.log" || echo "the 1M x 32 frame failed; the sweep runs all the same" >&2
+  # The CPU baseline's budget (10 s a row, --cpu-seconds) keeps the sweep's million-strand rows,
+  # whose CPU frames take seconds each on one thread, within the device call's time; the sweep
+  # prints each row as it ends, so sweep.log holds the rows done even if the call is cut short.
+  .gpu/strands bench --sweep "$@" --json "$out/sweep.json" 2>&1 | tee "$out/sweep.log"
   ;;
 *)
-  echo "usage: device_sweep.sh prepare | run OUT_DIR" >&2
+  echo "usage: device_sweep.sh prepare | run OUT_DIR [SWEEP_OPTION ...]" >&2
   exit 2
   ;;
 esac
