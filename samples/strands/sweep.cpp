@@ -13,6 +13,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cstdio>
 #include <map>
 
@@ -214,20 +215,16 @@ LogLogPlot sweepRenderingPlot(const nlohmann::json& sweep) {
       millisecondsPlot(sweep, "rendering: GPU ms per frame against strands", "strands",
                        "the built-in scene's hair and camera, " +
                            std::to_string(sweep["scene"]["strands"]["particles"].get<int>()) + " particles per strand");
-  std::vector<std::string> order; // the rows' order: geometry, vertex, compute at each size
-  std::map<std::string, PlotSeries> series;
-  for (const auto& r : sweep["rendering"]) {
+  for (const auto& r : sweep["rendering"]) { // a curve a path, size and sample count, in the rows' order
     std::string name = r["expansion"].get<std::string>() + ", " + std::to_string(r["width"].get<int>()) + "x" +
                        std::to_string(r["height"].get<int>()) + ", " + std::to_string(r["msaa_samples"].get<int>()) +
                        "x MSAA";
-    if (!series.count(name)) order.push_back(name);
-    PlotSeries& s = series[name];
-    s.name = name;
-    s.x.push_back(r["strands"].get<double>());
-    s.y.push_back(r["median_ms"].get<double>());
+    auto curve =
+        std::find_if(plot.series.begin(), plot.series.end(), [&](const PlotSeries& s) { return s.name == name; });
+    if (curve == plot.series.end()) curve = plot.series.insert(curve, PlotSeries{name, {}, {}});
+    curve->x.push_back(r["strands"].get<double>());
+    curve->y.push_back(r["median_ms"].get<double>());
   }
-  for (const std::string& name : order)
-    plot.series.push_back(series[name]);
   return plot;
 }
 
