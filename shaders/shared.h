@@ -27,11 +27,12 @@ SHARED_CONST kSimulateLocalSize = 64;
 SHARED_CONST kBindingPositions = 0;  // vec4[particles]: xyz metres, w inverse mass (0 = pinned)
 SHARED_CONST kBindingVelocities = 1; // vec4[particles]: xyz stored DFTL velocity m/s, w unused
 SHARED_CONST kBindingTangents = 2;   // uint[particles]: unit tangent root to tip, packUnitVector (safe_math.glsl)
-SHARED_CONST kBindingStrands = 3;    // Strand[strands]
+SHARED_CONST kBindingStrands = 3;    // Strand[strands] (the simulation reads it as RGBA32UI texels)
 SHARED_CONST kBindingRestLengths = 4; // float[particles]: rest length of the segment ending here (texel buffer)
-SHARED_CONST kBindingColliders = 5;   // vec4[colliders]: xyz centre in head space, w radius (metres)
+SHARED_CONST kBindingColliders = 5;   // vec4[colliders]: xyz centre in head space, w radius (metres; texel buffer)
 SHARED_CONST kBindingRestPose = 6; // vec4[particles]: rest position in head space (resets, bending, pins; texel buffer)
-SHARED_CONST kBindingHeadTransforms = 7; // mat4[substeps]: head to simulation space at each substep's end
+SHARED_CONST kBindingHeadTransforms =
+    7;                                // mat4[substeps]: head to simulation space at each substep's end (texel buffer)
 SHARED_CONST kBindingStats = 8;       // StrandStats[strands], diagnostics on
 // The positions and velocities again, as uniform texel buffers over the same memory, for the
 // frame's one read: lavapipe fetches texels with vector gathers but reads storage buffers one lane

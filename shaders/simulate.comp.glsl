@@ -41,17 +41,21 @@ layout(constant_id = 13) const bool kPinned = false;  // kSpecPinned: some stran
 layout(std430, binding = kBindingPositions) writeonly buffer Positions { vec4 positions[]; };    // read via positionsIn
 layout(std430, binding = kBindingVelocities) writeonly buffer Velocities { vec4 velocities[]; }; // read via velocitiesIn
 layout(std430, binding = kBindingTangents) writeonly buffer Tangents { uint tangents[]; }; // packUnitVector
-layout(std430, binding = kBindingStrands) readonly buffer Strands { Strand strands[]; };
-layout(std430, binding = kBindingHeadTransforms) readonly buffer HeadTransforms { mat4 headTransforms[]; };
 layout(std430, binding = kBindingStats) buffer Stats { StrandStats stats[]; }; // read: a frame's later dispatches
 layout(binding = kBindingPositionsIn) uniform samplerBuffer positionsIn;   // the positions, for reading
 layout(binding = kBindingVelocitiesIn) uniform samplerBuffer velocitiesIn; // the velocities, for reading
 layout(binding = kBindingRestLengths) uniform samplerBuffer restLengths;
 layout(binding = kBindingRestPose) uniform samplerBuffer restPoses; // head space
+// Every buffer the shader only reads is read as texels: llvmpipe loads a storage buffer a lane at a
+// time, a loop over the 8 lanes for each 32-bit component (the head transforms' mat4 was 128 such
+// loads a SIMD group, the same in every lane), where a texel fetch is a gather a channel for all 8.
+// Reading the strand records, head transforms and colliders so took 10-20% off the simulation.
+layout(binding = kBindingStrands) uniform usamplerBuffer strands;              // a Strand: 3 texels (readStrand)
+layout(binding = kBindingHeadTransforms) uniform samplerBuffer headTransforms; // a mat4: 4 texels, its columns
 #ifdef COLLIDERS // the simulate_colliders.comp variant; without it there is no collision code or buffer
 layout(constant_id = 1) const uint kColliderCount = 1; // kSpecColliderCount
 layout(constant_id = 12) const uint kCreases = 0u;     // kSpecCreases: 1 two spheres overlap, 2 three (dftlCreases)
-layout(std430, binding = kBindingColliders) readonly buffer Colliders { vec4 colliders[]; };
+layout(binding = kBindingColliders) uniform samplerBuffer colliders; // a sphere a texel
 // The spheres in simulation space (xyz centre, w radius) at each pipelined DFTL stage's substep;
 // the substeps run one at a time, and the diagnostics, use row 0.
 vec4 spheres[kMaxStages][kColliderCount];
@@ -61,9 +65,21 @@ layout(push_constant) uniform Push { FrameParams frame; };
 #define LOOP_PROBE_BINDING kBindingLoopProbe
 #include "loop_probe.glsl"
 
+// Strand `index`'s record: its three 16-byte rows, counts first (shared.h Strand).
+Strand readStrand(uint index) {
+  int first = 3 * int(index);
+  uvec4 counts = texelFetch(strands, first);
+  return Strand(counts.x, counts.y, counts.z, counts.w, uintBitsToFloat(texelFetch(strands, first + 1)),
+                uintBitsToFloat(texelFetch(strands, first + 2)));
+}
+
 // Head space to simulation space at the end of this dispatch's substep s (a frame may take several
 // dispatches: recordSimulation).
-mat4 substepHead(uint s) { return headTransforms[frame.firstSubstep + s]; }
+mat4 substepHead(uint s) {
+  int first = 4 * int(frame.firstSubstep + s);
+  return mat4(texelFetch(headTransforms, first), texelFetch(headTransforms, first + 1),
+              texelFetch(headTransforms, first + 2), texelFetch(headTransforms, first + 3));
+}
 
 // The strand this invocation simulates, for the whole frame. At least 64 long: Mesa turns the
 // indexing of shorter arrays into select chains, which took lavapipe 15-50 s to compile per
@@ -166,8 +182,10 @@ vec3 rootGrowthDirection(mat4 head, Strand strand) {
 }
 void placeSpheres(uint row, mat4 head) {
 #ifdef COLLIDERS
-  for (uint c = 0; c < kColliderCount; ++c)
-    spheres[row][c] = vec4((head * vec4(colliders[c].xyz, 1.0)).xyz, colliders[c].w);
+  for (uint c = 0; c < kColliderCount; ++c) {
+    vec4 sphere = texelFetch(colliders, int(c));
+    spheres[row][c] = vec4((head * vec4(sphere.xyz, 1.0)).xyz, sphere.w);
+  }
 #endif
 }
 
@@ -205,7 +223,7 @@ void substepsInTurn(Strand strand, uint first, uint count, uint from, inout vec2
 void main() {
   uint strandIndex = gl_GlobalInvocationID.x;
   if (strandIndex >= frame.strandCount) return;
-  Strand strand = strands[strandIndex];
+  Strand strand = readStrand(strandIndex);
   uint first = strand.firstParticle;
   uint count = min(strand.particleCount, kMaxParticles); // the plan sizes kMaxParticles to the longest
   if (count == 0 || !(frame.gravityDt.w > 0.0)) return; // dt is validated on input; never divide by a bad one

@@ -414,6 +414,28 @@ TEST(FramePlan, AScenePastTheDevicesDispatchLimitIsRefused) {
   EXPECT_TRUE(app::fitsDevice(context, plan, error)) << error;
 }
 
+// The spec's smallest texel buffer (65536 elements): the simulation reads each strand's record as 3
+// texels, so two-particle strands run out of texels before their particles do.
+TEST(FramePlan, StrandRecordsPastTheDevicesTexelBufferAreRefused) {
+  vk::Context context;
+  context.properties.limits.maxComputeWorkGroupCount[0] = 65535;
+  context.properties.limits.maxStorageBufferRange = 0xFFFFFFFFu;
+  context.properties.limits.maxTexelBufferElements = 65536;
+  context.memory.memoryHeapCount = 1;
+  context.memory.memoryHeaps[0] = {uint64_t(1) << 40, VK_MEMORY_HEAP_DEVICE_LOCAL_BIT};
+  hair::FramePlan plan;
+  plan.simulate = true;
+  plan.strandCount = 21846;
+  plan.particleCount = 2 * 21846;
+  std::string error;
+  EXPECT_FALSE(app::fitsDevice(context, plan, error));
+  EXPECT_EQ(error, "the scene has 21846 strands, 65538 texels of strand records, more than the device's largest "
+                   "texel buffer (65536 elements)");
+  plan.strandCount = 21845;
+  plan.particleCount = 2 * 21845;
+  EXPECT_TRUE(app::fitsDevice(context, plan, error)) << error;
+}
+
 TEST(FramePlan, WithoutMsaaThereIsNoMultisampledImage) {
   hair::Scene scene = hair::defaultScene();
   hair::SceneAssets assets;

@@ -35,13 +35,14 @@ vk::Buffer planBuffer(const vk::Context& context, const FramePlan& plan, const c
 void createPipeline(const vk::Context& context, const FramePlan& plan, Simulation& simulation) {
   VkShaderStageFlags compute = VK_SHADER_STAGE_COMPUTE_BIT;
   std::vector<vk::DescriptorBinding> bindings;
-  for (uint32_t binding : {gpu::kBindingPositions, gpu::kBindingVelocities, gpu::kBindingTangents, gpu::kBindingStrands,
-                           gpu::kBindingHeadTransforms, gpu::kBindingStats, gpu::kBindingLoopProbe})
+  for (uint32_t binding : {gpu::kBindingPositions, gpu::kBindingVelocities, gpu::kBindingTangents, gpu::kBindingStats,
+                           gpu::kBindingLoopProbe})
     bindings.push_back({binding, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute});
-  for (uint32_t binding :
-       {gpu::kBindingPositionsIn, gpu::kBindingVelocitiesIn, gpu::kBindingRestLengths, gpu::kBindingRestPose})
+  for (uint32_t binding : {gpu::kBindingPositionsIn, gpu::kBindingVelocitiesIn, gpu::kBindingRestLengths,
+                           gpu::kBindingRestPose, gpu::kBindingHeadTransforms, gpu::kBindingStrands})
     bindings.push_back({binding, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, compute});
-  if (plan.colliderCount > 0) bindings.push_back({gpu::kBindingColliders, VK_DESCRIPTOR_TYPE_STORAGE_BUFFER, compute});
+  if (plan.colliderCount > 0)
+    bindings.push_back({gpu::kBindingColliders, VK_DESCRIPTOR_TYPE_UNIFORM_TEXEL_BUFFER, compute});
   simulation.setLayout = vk::createPushDescriptorLayout(context, bindings);
   simulation.layout = vk::createPipelineLayout(context, simulation.setLayout, compute, sizeof(gpu::FrameParams));
   const PipelinePlan& planned = *plan.pipeline("simulate");
@@ -187,6 +188,11 @@ Simulation createSimulation(const vk::Context& context, const FramePlan& plan, c
     simulation.velocitiesView = vk::createTexelView(context, simulation.velocities, VK_FORMAT_R32G32B32A32_SFLOAT);
     simulation.restLengthsView = vk::createTexelView(context, simulation.restLengths, VK_FORMAT_R32_SFLOAT);
     simulation.restPoseView = vk::createTexelView(context, simulation.restPose, VK_FORMAT_R32G32B32A32_SFLOAT);
+    simulation.strandsView = vk::createTexelView(context, simulation.strands, VK_FORMAT_R32G32B32A32_UINT);
+    simulation.headTransformsView =
+        vk::createTexelView(context, simulation.headTransforms, VK_FORMAT_R32G32B32A32_SFLOAT);
+    if (simulation.colliders.buffer)
+      simulation.collidersView = vk::createTexelView(context, simulation.colliders, VK_FORMAT_R32G32B32A32_SFLOAT);
     simulation.loopProbe = createLoopProbe(context);
     createPipeline(context, plan, simulation);
   }
@@ -196,7 +202,8 @@ Simulation createSimulation(const vk::Context& context, const FramePlan& plan, c
 void destroySimulation(const vk::Context& context, Simulation& simulation) {
   vkDestroyPipeline(context.device, simulation.pipeline, nullptr);
   for (VkBufferView view :
-       {simulation.positionsView, simulation.velocitiesView, simulation.restLengthsView, simulation.restPoseView})
+       {simulation.positionsView, simulation.velocitiesView, simulation.restLengthsView, simulation.restPoseView,
+        simulation.strandsView, simulation.headTransformsView, simulation.collidersView})
     vkDestroyBufferView(context.device, view, nullptr);
   vkDestroyPipelineLayout(context.device, simulation.layout, nullptr);
   vkDestroyDescriptorSetLayout(context.device, simulation.setLayout, nullptr);
@@ -252,29 +259,28 @@ void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Sim
     transforms.push_back(glm::mat4(step.headTransform));
   vkCmdUpdateBuffer(cmd, simulation.headTransforms.buffer, 0, transforms.size() * sizeof(glm::mat4), transforms.data());
   vk::memoryBarrier(cmd, VK_PIPELINE_STAGE_2_ALL_TRANSFER_BIT, VK_ACCESS_2_TRANSFER_WRITE_BIT,
-                    VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_STORAGE_READ_BIT);
+                    VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT, VK_ACCESS_2_SHADER_SAMPLED_READ_BIT);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, simulation.pipeline);
   // Buffers the plan left out are bound to a stand-in: the specialized shader never touches them.
   auto info = [&](const vk::Buffer& buffer) {
     return VkDescriptorBufferInfo{buffer.buffer ? buffer.buffer : simulation.positions.buffer, 0, VK_WHOLE_SIZE};
   };
-  VkDescriptorBufferInfo buffers[] = {info(simulation.positions),      info(simulation.velocities),
-                                      info(simulation.tangents),       info(simulation.strands),
-                                      info(simulation.headTransforms), info(simulation.stats),
-                                      info(simulation.loopProbe),      info(simulation.colliders)};
-  uint32_t bindings[] = {gpu::kBindingPositions, gpu::kBindingVelocities,     gpu::kBindingTangents,
-                         gpu::kBindingStrands,   gpu::kBindingHeadTransforms, gpu::kBindingStats,
-                         gpu::kBindingLoopProbe, gpu::kBindingColliders};
-  uint32_t bufferCount = simulation.colliders.buffer ? 8 : 7;
+  VkDescriptorBufferInfo buffers[] = {info(simulation.positions), info(simulation.velocities),
+                                      info(simulation.tangents), info(simulation.stats), info(simulation.loopProbe)};
+  uint32_t bindings[] = {gpu::kBindingPositions, gpu::kBindingVelocities, gpu::kBindingTangents, gpu::kBindingStats,
+                         gpu::kBindingLoopProbe};
   VkWriteDescriptorSet writes[12];
-  for (uint32_t i = 0; i < bufferCount; ++i)
-    writes[i] = vk::storageBufferWrite(bindings[i], &buffers[i]);
+  uint32_t writeCount = 0;
+  for (uint32_t i = 0; i < 5; ++i)
+    writes[writeCount++] = vk::storageBufferWrite(bindings[i], &buffers[i]);
+  // The colliders' view last: a scene without colliders has neither it nor its binding.
   VkBufferView views[] = {simulation.positionsView, simulation.velocitiesView, simulation.restLengthsView,
-                          simulation.restPoseView};
+                          simulation.restPoseView,  simulation.strandsView,    simulation.headTransformsView,
+                          simulation.collidersView};
   uint32_t viewBindings[] = {gpu::kBindingPositionsIn, gpu::kBindingVelocitiesIn, gpu::kBindingRestLengths,
-                             gpu::kBindingRestPose};
-  uint32_t writeCount = bufferCount;
-  for (uint32_t i = 0; i < 4; ++i)
+                             gpu::kBindingRestPose,    gpu::kBindingStrands,      gpu::kBindingHeadTransforms,
+                             gpu::kBindingColliders};
+  for (uint32_t i = 0; i < (simulation.collidersView ? 7u : 6u); ++i)
     writes[writeCount++] = vk::uniformTexelBufferWrite(viewBindings[i], &views[i]);
   context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, simulation.layout, 0, writeCount, writes);
   // One dispatch for the whole frame, in which each invocation steps its strand through every

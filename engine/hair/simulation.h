@@ -23,9 +23,12 @@ struct Simulation {
   vk::Buffer colliders;
   vk::Buffer stats; // diagnostics
   vk::Buffer loopProbe; // createLoopProbe's, where the device caps an invocation's loop passes
-  // Texel views the simulation reads through (shared.h: kBindingPositionsIn and the rest lengths).
+  // Texel views the simulation reads through: every buffer it only reads (shared.h:
+  // kBindingPositionsIn, the rest lengths and pose, the strands, the head transforms and the
+  // colliders; no colliders, no view). llvmpipe loads a storage buffer a lane at a time.
   VkBufferView positionsView = VK_NULL_HANDLE, velocitiesView = VK_NULL_HANDLE, restLengthsView = VK_NULL_HANDLE,
-               restPoseView = VK_NULL_HANDLE;
+               restPoseView = VK_NULL_HANDLE, strandsView = VK_NULL_HANDLE, headTransformsView = VK_NULL_HANDLE,
+               collidersView = VK_NULL_HANDLE;
   VkDescriptorSetLayout setLayout = VK_NULL_HANDLE;
   VkPipelineLayout layout = VK_NULL_HANDLE;
   VkPipeline pipeline = VK_NULL_HANDLE;

@@ -149,6 +149,14 @@ bool fitsDevice(const vk::Context& context, const hair::FramePlan& plan, std::st
             " particles, more than the device's largest texel buffer (" + std::to_string(texels) + " elements)";
     return false;
   }
+  if (plan.simulate && 3ull * plan.strandCount > texels) { // the simulation reads a strand's record as 3 texels
+    error = "the scene has " + std::to_string(plan.strandCount) + " strands, " +
+            std::to_string(3ull * plan.strandCount) +
+            " texels of strand records, more than the device's largest "
+            "texel buffer (" +
+            std::to_string(texels) + " elements)";
+    return false;
+  }
   // The simulation dispatches one invocation per strand, in one row of workgroups.
   uint64_t groups = (uint64_t(plan.strandCount) + gpu::kSimulateLocalSize - 1) / gpu::kSimulateLocalSize;
   if (plan.simulate && groups > context.properties.limits.maxComputeWorkGroupCount[0]) {
