@@ -136,27 +136,23 @@ bool fitsDevice(const vk::Context& context, const hair::FramePlan& plan, std::st
       return false;
     }
   }
-  // The simulation and the compute rasterizer read through texel views.
+  // The simulation and the compute rasterizer read through texel views: `what` needs `count` texels.
   uint64_t texels = context.properties.limits.maxTexelBufferElements;
+  auto pastTexels = [&](bool reads, uint64_t count, const std::string& what) {
+    if (!reads || count <= texels) return false;
+    error = what + ", more than the device's largest texel buffer (" + std::to_string(texels) + " elements)";
+    return true;
+  };
   bool compute = plan.drawStrands && plan.expansion == hair::Expansion::Compute;
-  if (compute && plan.bufferBytes("visibility") / 4 > texels) { // the raster pass reads it a 32-bit word a texel
-    error = "the scene's visibility buffer has " + std::to_string(plan.bufferBytes("visibility") / 4) +
-            " 32-bit words, more than the device's largest texel buffer (" + std::to_string(texels) + " elements)";
+  uint64_t words = plan.bufferBytes("visibility") / 4; // the raster pass reads it a 32-bit word a texel
+  uint64_t recordTexels = uint64_t(plan.strandCount) * (sizeof(gpu::Strand) / 16); // RGBA32UI
+  if (pastTexels(compute, words, "the scene's visibility buffer has " + std::to_string(words) + " 32-bit words") ||
+      pastTexels(plan.simulate || compute, plan.particleCount,
+                 "the scene has " + std::to_string(plan.particleCount) + " particles") ||
+      pastTexels(plan.simulate, recordTexels,
+                 "the scene has " + std::to_string(plan.strandCount) + " strands, " + std::to_string(recordTexels) +
+                     " texels of strand records"))
     return false;
-  }
-  if ((plan.simulate || compute) && plan.particleCount > texels) {
-    error = "the scene has " + std::to_string(plan.particleCount) +
-            " particles, more than the device's largest texel buffer (" + std::to_string(texels) + " elements)";
-    return false;
-  }
-  if (plan.simulate && 3ull * plan.strandCount > texels) { // the simulation reads a strand's record as 3 texels
-    error = "the scene has " + std::to_string(plan.strandCount) + " strands, " +
-            std::to_string(3ull * plan.strandCount) +
-            " texels of strand records, more than the device's largest "
-            "texel buffer (" +
-            std::to_string(texels) + " elements)";
-    return false;
-  }
   // The simulation dispatches one invocation per strand, in one row of workgroups.
   uint64_t groups = (uint64_t(plan.strandCount) + gpu::kSimulateLocalSize - 1) / gpu::kSimulateLocalSize;
   if (plan.simulate && groups > context.properties.limits.maxComputeWorkGroupCount[0]) {
