@@ -178,7 +178,12 @@ struct StrandStats {
   uint penetrating;     // particles inside a collider after the step
 };
 
-// Push constants of the strand draw.
+// Push constants of the strands' passes: DrawParams at offset 0, then 16 bytes of each pass's own
+// at kDrawPassOffset, which it pushes before it runs. The passes that make the strands' quads (the
+// geometry and vertex shaders' draws, the compute rasterizer's raster pass) read `vec4 headOccluder`
+// there, a ball inside the head (xyz centre in world space, w radius; a radius of 0 where there is
+// none: renderer.cpp headOccluder, strand_quad.glsl hiddenByHead); the compute rasterizer's list and
+// resolve passes read `uvec4 headArea`, the pixels x0, y0 to x1, y1 (exclusive) the head pass rendered.
 struct DrawParams {
   mat4 viewProjection;
   vec4 eye;        // xyz world camera position
@@ -187,8 +192,9 @@ struct DrawParams {
   uint height;
   uint segmentCount;
   uint walkBudget; // compute rasterizer: loop passes an invocation's walks may take (0: no limit)
-  uvec4 headArea;  // compute rasterizer: the pixels x0, y0 to x1, y1 (exclusive) the head pass rendered
 };
+SHARED_CONST kDrawPassOffset = 112; // sizeof(DrawParams)
+SHARED_CONST kDrawPushBytes = 128;  // DrawParams and the pass's 16 bytes
 
 // Push constants of the head draw (a procedural sphere; the scale is in the model matrix).
 struct HeadDrawParams {
@@ -213,7 +219,8 @@ static_assert(sizeof(ParticleAttributes) == 8, "ParticleAttributes must match st
 static_assert(sizeof(FrameParams) == 64, "FrameParams must match the push-constant block");
 static_assert(sizeof(LoopProbe) == 16, "LoopProbe must match std430");
 static_assert(sizeof(StrandStats) == 32, "StrandStats must match std430");
-static_assert(sizeof(DrawParams) <= 128, "DrawParams must fit the guaranteed 128 bytes");
+static_assert(sizeof(DrawParams) == kDrawPassOffset, "a pass's own 16 bytes follow DrawParams");
+static_assert(kDrawPassOffset + 16 == kDrawPushBytes && kDrawPushBytes <= 128, "the guaranteed 128 bytes");
 static_assert(sizeof(HeadDrawParams) <= 128, "HeadDrawParams must fit the guaranteed 128 bytes");
 static_assert(sizeof(Material) == 112, "Material must match std140");
 } // namespace gpu

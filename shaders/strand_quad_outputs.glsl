@@ -6,7 +6,10 @@ layout(location = 1) out vec3 outNormal;
 layout(location = 2) out vec3 outWorld;
 layout(location = 3) out vec2 outStrandCoord;
 
-layout(push_constant) uniform Push { DrawParams draw; };
+layout(push_constant) uniform Push {
+  DrawParams draw;
+  vec4 headOccluder; // at kDrawPassOffset: a ball inside the head (hiddenByHead)
+};
 
 #include "safe_math.glsl"
 #include "strand_quad.glsl"

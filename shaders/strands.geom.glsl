@@ -14,6 +14,7 @@ layout(location = 1) in vec2 inStrandCoord[];
 #include "strand_quad_outputs.glsl" // the outputs, the draw constants and the quad corner
 
 void main() {
+  if (hiddenByHead(headOccluder, gl_in[0].gl_Position.xyz, gl_in[1].gl_Position.xyz)) return; // nothing emitted
   vec3 segment = gl_in[1].gl_Position.xyz - gl_in[0].gl_Position.xyz;
   vec3 segmentDirection = safeNormalize(segment, vec3(0.0, -1.0, 0.0));
   for (int end = 0; end < 2; ++end) {

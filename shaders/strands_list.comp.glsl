@@ -6,10 +6,19 @@
 #include "shared.h"
 
 layout(local_size_x = kListLocalSize) in;
-layout(push_constant) uniform Push { DrawParams draw; };
+layout(push_constant) uniform Push {
+  DrawParams draw;
+  uvec4 headArea; // at kDrawPassOffset: the pixels the head pass rendered
+};
 #include "strands_tiles.glsl"
 #define LOOP_PROBE_BINDING kBindingRasterLoopProbe
 #include "loop_probe.glsl"
+
+// Whether the tile has a pixel in headArea.
+bool tileMeetsHeadArea(uint tile) {
+  uvec2 low = uvec2(tile % tileGrid().x, tile / tileGrid().x) * kResolveLocalSize, high = low + kResolveLocalSize;
+  return all(lessThan(low, headArea.zw)) && all(greaterThan(high, headArea.xy));
+}
 
 shared uint nearStart[kListLocalSize], otherStart[kListLocalSize], nearTotal;
 

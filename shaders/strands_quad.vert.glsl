@@ -29,4 +29,6 @@ void main() {
   outNormal = quad.normal;
   outWorld = quad.world;
   outStrandCoord = vec2((float(particleAttributes.strandIndex) + 0.5) / draw.widthCount.z, particleAttributes.rootDistance);
+  // A quad the head hides: all six corners past the view's right edge, so both triangles are dropped.
+  if (hiddenByHead(headOccluder, positions[first].xyz, positions[second].xyz)) gl_Position = vec4(2.0, 0.0, 0.5, 1.0);
 }

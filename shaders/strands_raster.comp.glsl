@@ -53,7 +53,10 @@ layout(std430, binding = kBindingRasterChunks) buffer RasterChunks {
   uint segments[]; // the deferred segments: room for every segment
 } chunks;
 
-layout(push_constant) uniform Push { DrawParams draw; };
+layout(push_constant) uniform Push {
+  DrawParams draw;
+  vec4 headOccluder; // at kDrawPassOffset: a ball inside the head (hiddenByHead)
+};
 
 #include "safe_math.glsl"
 #include "strand_texels.glsl" // the strands' buffers, read as texels
@@ -173,6 +176,7 @@ void deferWalk(uint segment, Boxes boxes) {
 void rasterize(uint segment, uint box, uint share) {
   uvec2 particle = segmentParticles(segment);
   vec3 x[2] = vec3[2](particlePosition(particle.x), particlePosition(particle.y));
+  if (hiddenByHead(headOccluder, x[0], x[1])) return;
   vec3 direction = safeNormalize(x[1] - x[0], vec3(0.0, -1.0, 0.0));
   vec2 size = vec2(draw.width, draw.height);
   vec3 corner[4]; // pixels (x, y) and depth; 0, 1 the first end's sides, 2, 3 the second's

@@ -26,7 +26,10 @@ layout(binding = kBindingHeadDepth) uniform texture2DMS headDepth;
 #endif
 layout(binding = kBindingResolved, rgba8) uniform image2D resolved;
 
-layout(push_constant) uniform Push { DrawParams draw; };
+layout(push_constant) uniform Push {
+  DrawParams draw;
+  uvec4 headArea; // at kDrawPassOffset: the pixels the head pass rendered
+};
 
 #include "safe_math.glsl"
 #include "strand_texels.glsl" // the strands' buffers, read as texels
@@ -36,10 +39,10 @@ layout(push_constant) uniform Push { DrawParams draw; };
 #define LOOP_PROBE_BINDING kBindingRasterLoopProbe
 #include "loop_probe.glsl"
 
-// The head pass renders only DrawParams::headArea (renderer.cpp headArea); outside it the resolved
+// The head pass renders only headArea (renderer.cpp headArea); outside it the resolved
 // image holds the background, to which it was cleared, and the head's depth is the far plane.
 bool inHeadArea(ivec2 pixel) {
-  return all(greaterThanEqual(uvec2(pixel), draw.headArea.xy)) && all(lessThan(uvec2(pixel), draw.headArea.zw));
+  return all(greaterThanEqual(uvec2(pixel), headArea.xy)) && all(lessThan(uvec2(pixel), headArea.zw));
 }
 
 // The head's colour at sample s; `resolvedHead` is the resolved image's pixel before this pass

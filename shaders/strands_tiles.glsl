@@ -8,12 +8,6 @@ layout(std430, binding = kBindingTiles) buffer Tiles {
 uvec2 tileGrid() { return (uvec2(draw.width, draw.height) + (kResolveLocalSize - 1u)) / kResolveLocalSize; }
 uint tileCount() { return tileGrid().x * tileGrid().y; }
 
-// Whether the tile has a pixel in DrawParams::headArea, the pixels the head pass rendered.
-bool tileMeetsHeadArea(uint tile) {
-  uvec2 low = uvec2(tile % tileGrid().x, tile / tileGrid().x) * kResolveLocalSize, high = low + kResolveLocalSize;
-  return all(lessThan(low, draw.headArea.zw)) && all(greaterThan(high, draw.headArea.xy));
-}
-
 // Where sample s of `pixel` keeps its key, with `samples` samples a pixel (shared.h
 // kBindingVisibility: row-major pixels, a pixel's samples side by side).
 uint keyIndex(uvec2 pixel, uint s, uint samples) { return (pixel.y * draw.width + pixel.x) * samples + s; }

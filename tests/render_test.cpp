@@ -389,6 +389,39 @@ TEST(Render, TheHeadsBoxChangesNoPixel) {
   }
 }
 
+// The segments the sphere head hides are not drawn (strand_quad.glsl hiddenByHead), and that
+// changes no pixel: seen from the side, where the head hides the most hair, each of the three ways
+// to the pixels draws the image byte for byte as it does with nothing culled. A ball a quarter larger than
+// the one inside the head's tessellation culls strands that show, which the comparison catches, so
+// the culling is not idle.
+TEST(Render, TheSegmentsTheHeadHidesChangeNoPixel) {
+  hair::Scene scene = hair::defaultScene();
+  scene.camera.eye = {0.16, 0.06, 0.62};
+  scene.width = 480;
+  scene.height = 270;
+  for (hair::Expansion expansion : {hair::Expansion::Compute, hair::Expansion::Geometry, hair::Expansion::Vertex}) {
+    scene.expansion = expansion;
+    vk::Rgba8Image images[3];
+    const double occlusions[3] = {0.0, 1.0, 1.25};
+    for (int i = 0; i < 3; ++i) {
+      app::App app;
+      ASSERT_TRUE(startValidated(app, scene));
+      app.renderer.headOcclusion = occlusions[i];
+      images[i] = app::renderOffscreen(app, 30);
+      app::destroyApp(app);
+      EXPECT_EQ(vk::validationMessageCount(), 0u);
+    }
+    const char* name = hair::expansionName(expansion);
+    ImageDifference exact = compare(images[0], images[1]), tooLarge = compare(images[0], images[2]);
+    std::printf("%s: culled behind the head's ball, max %d levels; behind one a quarter larger, mean %.3f levels, "
+                "%.4f%% of pixels over 32\n",
+                name, exact.maxLevels, tooLarge.meanLevels, 100.0 * tooLarge.fractionAbove32);
+    EXPECT_EQ(exact.maxLevels, 0) << name << ": mean " << exact.meanLevels << " levels";
+    EXPECT_GT(tooLarge.fractionAbove32, 0.0005) << name;
+    EXPECT_GT(coverage(images[0]), 0.1) << name;
+  }
+}
+
 // Without a head there is no head pass, so the compute rasterizer needs no attachment and its
 // samples are its own: on lavapipe, whose attachments offer 1 and 4, its 2- and 8-sample builds
 // run too. Each doubling brings the image nearer a reference of 16 samples a pixel, the geometry

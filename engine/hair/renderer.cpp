@@ -5,6 +5,7 @@
 
 #include "../vk/check.h"
 
+#include <glm/gtc/constants.hpp>
 #include <glm/gtc/matrix_transform.hpp>
 
 #include <algorithm>
@@ -115,8 +116,7 @@ void createComputePipelines(const vk::Context& context, const FramePlan& plan, S
       {gpu::kBindingResolved, VK_DESCRIPTOR_TYPE_STORAGE_IMAGE, compute}};
   if (plan.samples > 1) bindings.push_back({gpu::kBindingHeadColor, VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, compute});
   renderer.computeSetLayout = vk::createPushDescriptorLayout(context, bindings);
-  renderer.computeLayout =
-      vk::createPipelineLayout(context, renderer.computeSetLayout, compute, sizeof(gpu::DrawParams));
+  renderer.computeLayout = vk::createPipelineLayout(context, renderer.computeSetLayout, compute, gpu::kDrawPushBytes);
   auto create = [&](const char* name) { // the planned shader with the planned constants, and the probe's
     const PipelinePlan& planned = *plan.pipeline(name);
     VkShaderModule shader = vk::loadShader(context, planned.shaders.front());
@@ -425,6 +425,20 @@ VkRect2D headArea(const StrandRenderer& renderer, const Scene& scene, const View
 
 namespace {
 
+// The ball the strands' passes cull behind (strand_quad.glsl hiddenByHead): for the sphere head, the
+// largest ball about its centre inside its tessellation, whose vertices lie on the sphere. A facet's
+// circumcircle spans less than the grid's larger angular step on the sphere, so its plane lies at
+// least R cos(step) from the centre. The head's transforms are similarities (a uniform scale, a
+// rotation, a translation), so any axis gives the scale. No ball (radius 0) for a mesh head, which
+// may be open, or for none.
+glm::vec4 headOccluder(const StrandRenderer& renderer, const Scene& scene, const glm::dmat4& headToWorld) {
+  if (renderer.head != HeadShape::Sphere || !renderer.headPipeline) return glm::vec4(0.0f);
+  double step = std::max(glm::pi<double>() / gpu::kHeadStacks, 2.0 * glm::pi<double>() / gpu::kHeadSlices);
+  double scale = glm::length(glm::dvec3(headToWorld[0]));
+  double radius = renderer.headOcclusion * scene.head.radiusMeters * scale * std::cos(step);
+  return glm::vec4(glm::vec3(headToWorld[3]), float(radius));
+}
+
 void drawHead(VkCommandBuffer cmd, const StrandRenderer& renderer, const Scene& scene, const View& view,
               const glm::dmat4& headToWorld, VkShaderStageFlags stages) {
   gpu::HeadDrawParams head = {};
@@ -442,6 +456,23 @@ void drawHead(VkCommandBuffer cmd, const StrandRenderer& renderer, const Scene& 
   }
 }
 
+// What the strands' passes push (shared.h DrawParams): the parameters they share, and each pass's own
+// 16 bytes after them.
+struct DrawConstants {
+  gpu::DrawParams draw;
+  glm::vec4 headOccluder; // the passes that make the quads: the ball that hides what lies behind it
+  glm::uvec4 headArea;    // the compute rasterizer's list and resolve: the pixels the head pass rendered
+};
+
+// Pushes the shared parameters and the pass's own 16 bytes (a vec4 or a uvec4).
+template <typename Own>
+void pushDraw(VkCommandBuffer cmd, VkPipelineLayout layout, VkShaderStageFlags stages, const gpu::DrawParams& draw,
+              const Own& own) {
+  static_assert(sizeof(Own) == gpu::kDrawPushBytes - gpu::kDrawPassOffset, "a pass's own 16 bytes");
+  vkCmdPushConstants(cmd, layout, stages, 0, sizeof(draw), &draw);
+  vkCmdPushConstants(cmd, layout, stages, gpu::kDrawPassOffset, sizeof(own), &own);
+}
+
 gpu::DrawParams drawParams(const StrandRenderer& renderer, const Scene& scene, const View& view) {
   gpu::DrawParams draw = {};
   draw.viewProjection = view.viewProjection;
@@ -455,10 +486,10 @@ gpu::DrawParams drawParams(const StrandRenderer& renderer, const Scene& scene, c
   return draw;
 }
 
-void drawStrands(VkCommandBuffer cmd, const StrandRenderer& renderer, const gpu::DrawParams& draw,
+void drawStrands(VkCommandBuffer cmd, const StrandRenderer& renderer, const DrawConstants& constants,
                  VkShaderStageFlags stages) {
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, renderer.strandPipeline);
-  vkCmdPushConstants(cmd, renderer.layout, stages, 0, sizeof(draw), &draw);
+  pushDraw(cmd, renderer.layout, stages, constants.draw, constants.headOccluder);
   if (renderer.expansion == Expansion::Vertex) { // six vertices per segment, pulled in the vertex shader
     vkCmdDraw(cmd, renderer.indexCount / 2 * 6, 1, 0, 0);
   } else {
@@ -514,7 +545,8 @@ std::vector<VkWriteDescriptorSet> strandTexelWrites(const StrandRenderer& render
 // strand" and every tile unmarked, then each segment's nearest samples kept and its tiles marked,
 // then the marked tiles listed.
 void rasterizeStrands(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
-                      const gpu::DrawParams& draw) {
+                      const DrawConstants& constants) {
+  const gpu::DrawParams& draw = constants.draw;
   const VkPipelineStageFlags2 compute = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
   const VkAccessFlags2 readWrite = VK_ACCESS_2_SHADER_STORAGE_READ_BIT | VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT;
   // Last frame's resolve (and its indirect dispatch) read the keys and the tiles.
@@ -539,7 +571,7 @@ void rasterizeStrands(VkCommandBuffer cmd, const vk::Context& context, const Str
   writes.push_back(vk::uniformTexelBufferWrite(gpu::kBindingVisibilityIn, &renderer.texelViews[5])); // keys' words
   context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.computeLayout, 0, uint32_t(writes.size()),
                                writes.data());
-  vkCmdPushConstants(cmd, renderer.computeLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(draw), &draw);
+  pushDraw(cmd, renderer.computeLayout, VK_SHADER_STAGE_COMPUTE_BIT, draw, constants.headOccluder);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.rasterPipeline);
   // The shader loops over segments, so a group count within the device's limit covers them all.
   uint32_t groups = std::min(vk::groupCount(draw.segmentCount, gpu::kRasterLocalSize),
@@ -553,6 +585,7 @@ void rasterizeStrands(VkCommandBuffer cmd, const vk::Context& context, const Str
     vkCmdDispatchIndirect(cmd, renderer.chunks.buffer, 0);
   }
   vk::memoryBarrier(cmd, compute, readWrite, compute, readWrite);
+  pushDraw(cmd, renderer.computeLayout, VK_SHADER_STAGE_COMPUTE_BIT, draw, constants.headArea);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.listPipeline);
   vkCmdDispatch(cmd, 1, 1, 1);
   vk::memoryBarrier(cmd, compute, VK_ACCESS_2_SHADER_STORAGE_WRITE_BIT, compute | VK_PIPELINE_STAGE_2_DRAW_INDIRECT_BIT,
@@ -562,7 +595,7 @@ void rasterizeStrands(VkCommandBuffer cmd, const vk::Context& context, const Str
 // The compute rasterizer's last pass, after the head's render pass: shade the kept samples of the
 // marked tiles over the head's and write the resolved image, left ready to copy.
 void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
-                    const gpu::DrawParams& draw) {
+                    const DrawConstants& constants) {
   const RenderTarget& target = renderer.target;
   const VkImageLayout readOnly = VK_IMAGE_LAYOUT_SHADER_READ_ONLY_OPTIMAL;
   const VkPipelineStageFlags2 compute = VK_PIPELINE_STAGE_2_COMPUTE_SHADER_BIT;
@@ -606,7 +639,7 @@ void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const Stran
     writes.push_back(vk::imageWrite(gpu::kBindingHeadColor, VK_DESCRIPTOR_TYPE_SAMPLED_IMAGE, &images[4]));
   context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.computeLayout, 0, uint32_t(writes.size()),
                                writes.data());
-  vkCmdPushConstants(cmd, renderer.computeLayout, VK_SHADER_STAGE_COMPUTE_BIT, 0, sizeof(draw), &draw);
+  pushDraw(cmd, renderer.computeLayout, VK_SHADER_STAGE_COMPUTE_BIT, constants.draw, constants.headArea);
   if (renderer.resolvePipeline) { // the tiles that meet the head's area (none without a head pass)
     vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.resolvePipeline);
     vkCmdDispatchIndirect(cmd, renderer.tiles.buffer, 0); // the list pass wrote the marked tiles' count
@@ -633,19 +666,19 @@ void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const Stran
 
 void recordRender(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
                   const Simulation& simulation, const Scene& scene, const View& view, const glm::dmat4& headToWorld) {
-  gpu::DrawParams draw = drawParams(renderer, scene, view);
   VkRect2D area = headArea(renderer, scene, view, headToWorld);
-  draw.headArea =
-      glm::uvec4(area.offset.x, area.offset.y, area.offset.x + area.extent.width, area.offset.y + area.extent.height);
-  if (renderer.rasterPipeline) rasterizeStrands(cmd, context, renderer, draw);
-  if (!hasHeadPass(renderer.target)) return resolveStrands(cmd, context, renderer, draw);
+  DrawConstants constants = {
+      drawParams(renderer, scene, view), headOccluder(renderer, scene, headToWorld),
+      glm::uvec4(area.offset.x, area.offset.y, area.offset.x + area.extent.width, area.offset.y + area.extent.height)};
+  if (renderer.rasterPipeline) rasterizeStrands(cmd, context, renderer, constants);
+  if (!hasHeadPass(renderer.target)) return resolveStrands(cmd, context, renderer, constants);
   beginTarget(cmd, renderer.target, area);
   pushDescriptors(cmd, context, renderer, simulation);
   VkShaderStageFlags stages = VK_SHADER_STAGE_VERTEX_BIT | VK_SHADER_STAGE_GEOMETRY_BIT | VK_SHADER_STAGE_FRAGMENT_BIT;
   if (renderer.headPipeline) drawHead(cmd, renderer, scene, view, headToWorld, stages);
-  if (renderer.strandPipeline) drawStrands(cmd, renderer, draw, stages);
+  if (renderer.strandPipeline) drawStrands(cmd, renderer, constants, stages);
   vkCmdEndRendering(cmd);
-  if (renderer.rasterPipeline) return resolveStrands(cmd, context, renderer, draw);
+  if (renderer.rasterPipeline) return resolveStrands(cmd, context, renderer, constants);
   // The resolved image is copied to the host or blitted to the swapchain next.
   vk::imageBarrier(cmd, renderer.target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT,
                    VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,

@@ -53,6 +53,9 @@ struct StrandRenderer {
   HeadShape head = HeadShape::None;
   glm::dvec3 meshLow{0.0}, meshHigh{0.0}; // a mesh head's box in head space (meshBounds)
   bool wholeHeadArea = false;             // for tests: the head pass over the whole target always (headArea)
+  // For tests: the ball the strands' passes cull behind, as a share of the largest inside the sphere
+  // head (renderer.cpp headOccluder): 0 culls nothing, and over 1 culls strands that show.
+  double headOcclusion = 1.0;
   vk::Buffer indices;
   vk::Buffer attributes;
   vk::Buffer material;
