@@ -9,6 +9,8 @@
 
 #include "hair/scene_file.h"
 
+#include <glm/gtc/matrix_transform.hpp>
+
 #include <algorithm>
 #include <cstring>
 #include <fstream>
@@ -391,9 +393,9 @@ TEST(Render, TheHeadsBoxChangesNoPixel) {
 
 // The segments the sphere head hides are not drawn (strand_quad.glsl hiddenByHead), and that
 // changes no pixel: seen from the side, where the head hides the most hair, each of the three ways
-// to the pixels draws the image byte for byte as it does with nothing culled. A ball a quarter larger than
-// the one inside the head's tessellation culls strands that show, which the comparison catches, so
-// the culling is not idle.
+// to the pixels draws the image byte for byte as it does with nothing culled. A ball a quarter
+// larger than the one inside the head's tessellation culls strands that show, which the comparison
+// catches, so the culling is not idle.
 TEST(Render, TheSegmentsTheHeadHidesChangeNoPixel) {
   hair::Scene scene = hair::defaultScene();
   scene.camera.eye = {0.16, 0.06, 0.62};
@@ -420,6 +422,40 @@ TEST(Render, TheSegmentsTheHeadHidesChangeNoPixel) {
     EXPECT_GT(tooLarge.fractionAbove32, 0.0005) << name;
     EXPECT_GT(coverage(images[0]), 0.1) << name;
   }
+}
+
+// The ball the head hides strands behind: the largest inside the sphere's tessellation, R cos(5.625
+// degrees) times the head's scale, about the head's centre; none where the near plane cuts into the
+// head (its facets in front of the ball could be clipped away), with the eye inside it, and without
+// a sphere head.
+TEST(Render, TheHeadOccludesOnlyWhollyBeyondTheNearPlane) {
+  hair::Scene scene = hair::defaultScene();
+  app::App app;
+  ASSERT_TRUE(startValidated(app, scene));
+  // A head moved and twice the size (the scene's transforms are rigid; any similarity serves).
+  glm::dmat4 head =
+      glm::scale(glm::translate(hair::simulationTransform(scene, 0.3), glm::dvec3(0.01, 0.02, 0.03)), glm::dvec3(2.0));
+  glm::dvec3 centre(head[3]);
+  auto occluder = [&](glm::dvec3 eye) {
+    hair::Camera camera = scene.camera;
+    camera.eye = eye;
+    camera.target = centre;
+    return hair::headOccluder(app.renderer, scene, app::sceneView(app, camera), head);
+  };
+  const double sphere = 2.0 * scene.head.radiusMeters, near = scene.camera.nearMeters;
+  glm::vec4 seen = occluder(centre + glm::dvec3(0.0, 0.0, 0.62));
+  EXPECT_NEAR(seen.w, sphere * std::cos(std::acos(-1.0) / 32.0), 1e-6);
+  EXPECT_NEAR(glm::distance(glm::dvec3(seen), centre), 0.0, 1e-6);
+  // The head's front just beyond the near plane, then just inside it, then the eye in the head.
+  EXPECT_GT(occluder(centre + glm::dvec3(sphere + near + 1e-4, 0.0, 0.0)).w, 0.0f);
+  EXPECT_EQ(occluder(centre + glm::dvec3(sphere + near - 1e-4, 0.0, 0.0)).w, 0.0f);
+  EXPECT_EQ(occluder(centre + glm::dvec3(0.5 * sphere, 0.0, 0.0)).w, 0.0f);
+  app::destroyApp(app);
+  scene.head.shape = hair::HeadShape::None;
+  ASSERT_TRUE(startValidated(app, scene));
+  EXPECT_EQ(occluder(centre + glm::dvec3(0.0, 0.0, 0.62)).w, 0.0f);
+  app::destroyApp(app);
+  EXPECT_EQ(vk::validationMessageCount(), 0u);
 }
 
 // Without a head there is no head pass, so the compute rasterizer needs no attachment and its

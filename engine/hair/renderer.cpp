@@ -423,21 +423,27 @@ VkRect2D headArea(const StrandRenderer& renderer, const Scene& scene, const View
   return {{int32_t(from.x), int32_t(from.y)}, {uint32_t(to.x - from.x), uint32_t(to.y - from.y)}};
 }
 
-namespace {
-
-// The ball the strands' passes cull behind (strand_quad.glsl hiddenByHead): for the sphere head, the
-// largest ball about its centre inside its tessellation, whose vertices lie on the sphere. A facet's
+// For the sphere head, the largest ball about its centre inside its tessellation, whose vertices lie
+// on the sphere (headOccluder in renderer.h). A facet's
 // circumcircle spans less than the grid's larger angular step on the sphere, so its plane lies at
 // least R cos(step) from the centre. The head's transforms are similarities (a uniform scale, a
-// rotation, a translation), so any axis gives the scale. No ball (radius 0) for a mesh head, which
-// may be open, or for none.
-glm::vec4 headOccluder(const StrandRenderer& renderer, const Scene& scene, const glm::dmat4& headToWorld) {
+// rotation, a translation), so any axis gives the scale. The head must lie wholly beyond the near
+// plane, so that the eye is outside it and no facet in front of the ball is clipped away: a ray from
+// the eye into the ball then enters the head through a facet facing the eye. No ball (radius 0)
+// otherwise, for a mesh head, which may be open, or for none.
+glm::vec4 headOccluder(const StrandRenderer& renderer, const Scene& scene, const View& view,
+                       const glm::dmat4& headToWorld) {
   if (renderer.head != HeadShape::Sphere || !renderer.headPipeline) return glm::vec4(0.0f);
+  double scale = glm::length(glm::dvec3(headToWorld[0])), sphere = scene.head.radiusMeters * scale;
+  glm::dvec3 centre(headToWorld[3]);
+  glm::dmat4 clip(view.viewProjection);
+  glm::dvec4 near(clip[0][2], clip[1][2], clip[2][2], clip[3][2]); // clip z >= 0 (Vulkan's depth range)
+  if (!(glm::dot(near, glm::dvec4(centre, 1.0)) > sphere * glm::length(glm::dvec3(near)))) return glm::vec4(0.0f);
   double step = std::max(glm::pi<double>() / gpu::kHeadStacks, 2.0 * glm::pi<double>() / gpu::kHeadSlices);
-  double scale = glm::length(glm::dvec3(headToWorld[0]));
-  double radius = renderer.headOcclusion * scene.head.radiusMeters * scale * std::cos(step);
-  return glm::vec4(glm::vec3(headToWorld[3]), float(radius));
+  return glm::vec4(glm::vec3(centre), float(renderer.headOcclusion * sphere * std::cos(step)));
 }
+
+namespace {
 
 void drawHead(VkCommandBuffer cmd, const StrandRenderer& renderer, const Scene& scene, const View& view,
               const glm::dmat4& headToWorld, VkShaderStageFlags stages) {
@@ -668,7 +674,7 @@ void recordRender(VkCommandBuffer cmd, const vk::Context& context, const StrandR
                   const Simulation& simulation, const Scene& scene, const View& view, const glm::dmat4& headToWorld) {
   VkRect2D area = headArea(renderer, scene, view, headToWorld);
   DrawConstants constants = {
-      drawParams(renderer, scene, view), headOccluder(renderer, scene, headToWorld),
+      drawParams(renderer, scene, view), headOccluder(renderer, scene, view, headToWorld),
       glm::uvec4(area.offset.x, area.offset.y, area.offset.x + area.extent.width, area.offset.y + area.extent.height)};
   if (renderer.rasterPipeline) rasterizeStrands(cmd, context, renderer, constants);
   if (!hasHeadPass(renderer.target)) return resolveStrands(cmd, context, renderer, constants);

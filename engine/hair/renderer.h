@@ -90,6 +90,11 @@ struct View {
 // (headPassFree).
 VkRect2D headArea(const StrandRenderer& renderer, const Scene& scene, const View& view, const glm::dmat4& headToWorld);
 
+// The ball the strands' passes cull behind (shared.h DrawParams, strand_quad.glsl hiddenByHead):
+// xyz its centre, w its radius, inside the head; a radius of 0 where none may cull.
+glm::vec4 headOccluder(const StrandRenderer& renderer, const Scene& scene, const View& view,
+                       const glm::dmat4& headToWorld);
+
 // Records one frame into the renderer's target. The head is drawn at `headToWorld`.
 void recordRender(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
                   const Simulation& simulation, const Scene& scene, const View& view,
