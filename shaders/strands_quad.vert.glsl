@@ -20,9 +20,10 @@ void main() {
   int end = corner >> 1;
   uint first = segmentParticles[2u * segment], second = segmentParticles[2u * segment + 1u];
   uint particle = end == 0 ? first : second;
-  vec3 segmentDirection = safeNormalize(positions[second].xyz - positions[first].xyz, vec3(0.0, -1.0, 0.0));
+  vec3 x0 = positions[first].xyz, x1 = positions[second].xyz;
+  vec3 segmentDirection = safeNormalize(x1 - x0, vec3(0.0, -1.0, 0.0));
   ParticleAttributes particleAttributes = attributes[particle];
-  QuadCorner quad = quadCorner(positions[particle].xyz, unpackUnitVector(tangents[particle]), segmentDirection,
+  QuadCorner quad = quadCorner(end == 0 ? x0 : x1, unpackUnitVector(tangents[particle]), segmentDirection,
                                particleAttributes.rootDistance, corner & 1);
   gl_Position = quad.clip;
   outTangent = quad.tangent;
@@ -30,5 +31,5 @@ void main() {
   outWorld = quad.world;
   outStrandCoord = vec2((float(particleAttributes.strandIndex) + 0.5) / draw.widthCount.z, particleAttributes.rootDistance);
   // A quad the head hides: all six corners past the view's right edge, so both triangles are dropped.
-  if (hiddenByHead(headOccluder, positions[first].xyz, positions[second].xyz)) gl_Position = vec4(2.0, 0.0, 0.5, 1.0);
+  if (hiddenByHead(headOccluder, x0, x1)) gl_Position = vec4(2.0, 0.0, 0.5, 1.0);
 }

@@ -103,7 +103,7 @@ TEST(Render, DefaultSceneMatchesTheReferenceImage) {
 }
 
 // The vertex-shader expansion draws the same triangles as the geometry shader: the images agree
-// (measured on lavapipe: mean 0.0024 levels, max 30 on a few edge pixels).
+// (measured on lavapipe: mean 0.0023 levels, max 18 on a few edge pixels).
 TEST(Render, VertexExpansionMatchesTheGeometryShader) {
   hair::Scene scene = hair::defaultScene();
   scene.expansion = hair::Expansion::Geometry;
