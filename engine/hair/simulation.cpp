@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <iterator>
 
 namespace hair {
 namespace {
@@ -269,9 +270,9 @@ void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Sim
                                       info(simulation.tangents), info(simulation.stats), info(simulation.loopProbe)};
   uint32_t bindings[] = {gpu::kBindingPositions, gpu::kBindingVelocities, gpu::kBindingTangents, gpu::kBindingStats,
                          gpu::kBindingLoopProbe};
-  VkWriteDescriptorSet writes[12];
+  VkWriteDescriptorSet writes[12]; // the buffers' and the views'
   uint32_t writeCount = 0;
-  for (uint32_t i = 0; i < 5; ++i)
+  for (size_t i = 0; i < std::size(buffers); ++i)
     writes[writeCount++] = vk::storageBufferWrite(bindings[i], &buffers[i]);
   // The colliders' view last: a scene without colliders has neither it nor its binding.
   VkBufferView views[] = {simulation.positionsView, simulation.velocitiesView, simulation.restLengthsView,
@@ -280,7 +281,7 @@ void recordSimulation(VkCommandBuffer cmd, const vk::Context& context, const Sim
   uint32_t viewBindings[] = {gpu::kBindingPositionsIn, gpu::kBindingVelocitiesIn, gpu::kBindingRestLengths,
                              gpu::kBindingRestPose,    gpu::kBindingStrands,      gpu::kBindingHeadTransforms,
                              gpu::kBindingColliders};
-  for (uint32_t i = 0; i < (simulation.collidersView ? 7u : 6u); ++i)
+  for (size_t i = 0; i < std::size(views) - (simulation.collidersView ? 0 : 1); ++i)
     writes[writeCount++] = vk::uniformTexelBufferWrite(viewBindings[i], &views[i]);
   context.cmdPushDescriptorSet(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, simulation.layout, 0, writeCount, writes);
   // One dispatch for the whole frame, in which each invocation steps its strand through every
