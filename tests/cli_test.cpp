@@ -46,6 +46,9 @@ TEST(Cli, BadInputIsAClearErrorWithStatusTwo) {
   expectUsageError("render --json x.json", "strands render: unknown option '--json'");
   expectUsageError("render --out", "strands render: --out needs a value (PATH)");
   expectUsageError("render --out ''", "strands render: --out: must be a path (got '')");
+  expectUsageError("render --out shot.jpg",
+                   "strands render: --out: 'shot.jpg' does not end in .png (render writes a PNG)");
+  expectUsageError("render --out png", "strands render: --out: 'png' does not end in .png (render writes a PNG)");
   expectUsageError("bench --json ''", "strands bench: --json: must be a path (got '')");
   expectUsageError("study --out ''", "strands study: --out: must be a path (got '')");
   expectUsageError("render --frames -3", "strands render: --frames: must be a positive integer (got '-3')");
@@ -273,7 +276,7 @@ TEST(Cli, AFailedWriteLeavesNoFile) {
   EXPECT_EQ(result.status, 2) << result.output;
   EXPECT_NE(result.output.find(json + ": cannot write (No such file or directory)"), std::string::npos)
       << result.output;
-  result = runStrands("render --frames 2 --out '" STRANDS_TEST_OUTPUT_DIR "'"); // a folder
+  result = runStrands("render --frames 2 --out '" + freshFolder("folder.png") + "'"); // a folder
   EXPECT_EQ(result.status, 2) << result.output;
   EXPECT_NE(result.output.find(": cannot write (Is a directory)"), std::string::npos) << result.output;
 }
@@ -286,7 +289,7 @@ const char* const kSmallOutputRuns[] = {"render --frames 1 --strands 10 --width 
 // An output that exists and is not a regular file is refused before the run and left as it is: the
 // rename had replaced it with a regular file (as root, `render --out /dev/null` replaced /dev/null).
 TEST(Cli, AnOutputThatIsNotARegularFileIsRefused) {
-  std::string fifo = freshFolder("fifo_output") + "/fifo";
+  std::string fifo = freshFolder("fifo_output") + "/fifo.png"; // a name every command takes
   ASSERT_EQ(mkfifo(fifo.c_str(), 0666), 0) << std::strerror(errno);
   for (const char* run : kSmallOutputRuns) {
     CommandResult result = runStrands(std::string(run) + " '" + fifo + "'");
@@ -303,11 +306,11 @@ TEST(Cli, AnOutputThatIsNotARegularFileIsRefused) {
 // access(W_OK) had allowed /sys to root, and the write failed after the frames (status 1).
 TEST(Cli, AnOutputFolderThatTakesNoFileIsRefused) {
   for (const char* run : kSmallOutputRuns) {
-    CommandResult result = runStrands(std::string(run) + " /sys/strands_output");
+    CommandResult result = runStrands(std::string(run) + " /sys/strands_output.png");
     EXPECT_EQ(result.status, 2) << run << "\n" << result.output;
-    EXPECT_NE(result.output.find("/sys/strands_output: cannot write ("), std::string::npos) << result.output;
+    EXPECT_NE(result.output.find("/sys/strands_output.png: cannot write ("), std::string::npos) << result.output;
     EXPECT_EQ(result.output.find("simulation"), std::string::npos) << "refused before the run: " << result.output;
-    EXPECT_FALSE(std::filesystem::exists("/sys/strands_output")) << run;
+    EXPECT_FALSE(std::filesystem::exists("/sys/strands_output.png")) << run;
   }
 }
 
