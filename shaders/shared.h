@@ -69,6 +69,9 @@ SHARED_CONST kBindingRasterLoopProbe = 16; // LoopProbe, as the simulation's kBi
 SHARED_CONST kRasterLocalSize = 64;
 SHARED_CONST kListLocalSize = 64;
 SHARED_CONST kResolveLocalSize = 8;
+// The raster pass's workgroups take the segments' blocks of kRasterLocalSize in an order interleaved
+// kRasterInterleave ways (strands_raster.comp.glsl rasterBlock), and its group count is a multiple of it.
+SHARED_CONST kRasterInterleave = 16;
 
 // The screen's tiles of kResolveLocalSize pixels square, row-major: the raster pass marks every
 // tile a segment may touch, and the resolve runs on the marked tiles only (lavapipe runs a shader's

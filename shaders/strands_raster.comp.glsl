@@ -290,11 +290,26 @@ void main() {
   probeLoopPasses();
 }
 #else
+// The block of kRasterLocalSize segments workgroup `group` of `groups` (a multiple of
+// kRasterInterleave) takes first: the groups in turn take a block from each of kRasterInterleave
+// equal stretches of the segments, then the next block of each. llvmpipe hands each of its threads
+// one contiguous share of a dispatch's workgroups, and the segments' cost varies along their order
+// (the cap's strands go from the crown to the edge, and the head hides some of them), so in the
+// segments' own order one thread finished its share first and waited for the other: the frame took
+// about as long as with 8 threads on the 2 cores, which share out the work more finely. Each share
+// now takes part of every stretch. The image does not depend on the order (a key's ties go to the
+// lower segment).
+uint rasterBlock(uint group, uint groups) {
+  uint rows = groups / kRasterInterleave;
+  return (group % kRasterInterleave) * rows + group / kRasterInterleave;
+}
+
 void main() {
   uint stride = gl_NumWorkGroups.x * kRasterLocalSize;
   // Each invocation's share of the walk budget, over the segments it takes.
   uint share = draw.walkBudget / max((draw.segmentCount + stride - 1u) / stride, 1u);
-  for (uint segment = gl_GlobalInvocationID.x; segment < draw.segmentCount; segment += stride) {
+  uint first = rasterBlock(gl_WorkGroupID.x, gl_NumWorkGroups.x) * kRasterLocalSize + gl_LocalInvocationID.x;
+  for (uint segment = first; segment < draw.segmentCount; segment += stride) {
     rasterize(segment, 0u, share);
     if (segment + stride >= draw.segmentCount) break;
   }

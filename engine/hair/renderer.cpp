@@ -579,9 +579,12 @@ void rasterizeStrands(VkCommandBuffer cmd, const vk::Context& context, const Str
                                writes.data());
   pushDraw(cmd, renderer.computeLayout, VK_SHADER_STAGE_COMPUTE_BIT, draw, constants.headOccluder);
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_COMPUTE, renderer.rasterPipeline);
-  // The shader loops over segments, so a group count within the device's limit covers them all.
-  uint32_t groups = std::min(vk::groupCount(draw.segmentCount, gpu::kRasterLocalSize),
-                             context.properties.limits.maxComputeWorkGroupCount[0]);
+  // The shader loops over segments, so a group count within the device's limit covers them all; it
+  // is a multiple of the interleave its groups take the segments in (rasterBlock).
+  const uint32_t interleave = gpu::kRasterInterleave;
+  uint32_t groups = std::min(vk::groupCount(vk::groupCount(draw.segmentCount, gpu::kRasterLocalSize), interleave),
+                             context.properties.limits.maxComputeWorkGroupCount[0] / interleave) *
+                    interleave;
   vkCmdDispatch(cmd, groups, 1, 1);
   // The walks the raster pass deferred, where the device caps an invocation's loop passes.
   if (renderer.chunkPipeline) {
