@@ -294,11 +294,11 @@ void main() {
 // kRasterInterleave) takes first: the groups in turn take a block from each of kRasterInterleave
 // equal stretches of the segments, then the next block of each. llvmpipe hands each of its threads
 // one contiguous share of a dispatch's workgroups, and the segments' cost varies along their order
-// (the cap's strands go from the crown to the edge, and the head hides some of them), so in the
-// segments' own order one thread finished its share first and waited for the other: the frame took
-// about as long as with 8 threads on the 2 cores, which share out the work more finely. Each share
-// now takes part of every stretch. The image does not depend on the order (a key's ties go to the
-// lower segment).
+// (the cap's strands go from the crown to the edge), so in the segments' own order one thread
+// finished its share first and waited for the other: 8 threads on the 2 cores, which share the work
+// out more finely, took 13% less time a frame, and since the interleave no less than 2 (10k
+// strands, 1280x720, 4x; PERFORMANCE.md). Each share now takes part of every stretch. The image
+// does not depend on the order (a key's ties go to the lower segment).
 uint rasterBlock(uint group, uint groups) {
   uint rows = groups / kRasterInterleave;
   return (group % kRasterInterleave) * rows + group / kRasterInterleave;

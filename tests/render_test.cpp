@@ -424,6 +424,37 @@ TEST(Render, TheSegmentsTheHeadHidesChangeNoPixel) {
   }
 }
 
+// The raster pass's workgroups take the segments interleaved (strands_raster.comp.glsl rasterBlock),
+// and its invocations loop where the groups are fewer than the segments' blocks. Every segment is
+// drawn whatever the group count, and the image does not depend on the order the segments are
+// drawn in, so it is byte for byte the same with 1, 3 and 7 rows of 16 groups as with all of them
+// (88 rows at 6000 strands). Without the CPU's rounding of the group count to whole rows, which the
+// interleave needs, the last blocks of segments went undrawn: this test failed, and the tolerances
+// of the comparisons with the geometry shader let it pass (checked).
+TEST(Render, TheRasterPassDrawsEverySegmentWhateverItsGroupCount) {
+  hair::Scene scene = hair::defaultScene();
+  scene.width = 480;
+  scene.height = 270;
+  scene.expansion = hair::Expansion::Compute;
+  vk::Rgba8Image images[4];
+  const uint32_t rows[4] = {0, 1, 3, 7};
+  for (int i = 0; i < 4; ++i) {
+    app::App app;
+    ASSERT_TRUE(startValidated(app, scene));
+    app.renderer.rasterGroupRows = rows[i];
+    images[i] = app::renderOffscreen(app, 10);
+    std::string cut = app::loopLimitError(app);
+    app::destroyApp(app);
+    EXPECT_EQ(vk::validationMessageCount(), 0u);
+    EXPECT_EQ(cut, "") << rows[i] << " rows";
+  }
+  EXPECT_GT(coverage(images[0]), 0.1);
+  for (int i = 1; i < 4; ++i) {
+    ImageDifference difference = compare(images[0], images[i]);
+    EXPECT_EQ(difference.maxLevels, 0) << rows[i] << " rows: mean " << difference.meanLevels << " levels";
+  }
+}
+
 // The ball the head hides strands behind: the largest inside the sphere's tessellation, R cos(5.625
 // degrees) times the head's scale, about the head's centre; none where the near plane cuts into the
 // head (its facets in front of the ball could be clipped away), with the eye inside it, and without

@@ -582,9 +582,10 @@ void rasterizeStrands(VkCommandBuffer cmd, const vk::Context& context, const Str
   // The shader loops over segments, so a group count within the device's limit covers them all; it
   // is a multiple of the interleave its groups take the segments in (rasterBlock).
   const uint32_t interleave = gpu::kRasterInterleave;
-  uint32_t groups = std::min(vk::groupCount(vk::groupCount(draw.segmentCount, gpu::kRasterLocalSize), interleave),
-                             context.properties.limits.maxComputeWorkGroupCount[0] / interleave) *
-                    interleave;
+  uint32_t rows = std::min(vk::groupCount(vk::groupCount(draw.segmentCount, gpu::kRasterLocalSize), interleave),
+                           context.properties.limits.maxComputeWorkGroupCount[0] / interleave);
+  if (renderer.rasterGroupRows) rows = std::min(rows, renderer.rasterGroupRows);
+  uint32_t groups = rows * interleave;
   vkCmdDispatch(cmd, groups, 1, 1);
   // The walks the raster pass deferred, where the device caps an invocation's loop passes.
   if (renderer.chunkPipeline) {

@@ -56,6 +56,9 @@ struct StrandRenderer {
   // For tests: the ball the strands' passes cull behind, as a share of the largest inside the sphere
   // head (renderer.cpp headOccluder): 0 culls nothing, and over 1 culls strands that show.
   double headOcclusion = 1.0;
+  // For tests: at most this many of the raster pass's workgroups, in multiples of kRasterInterleave
+  // (0: as many as the segments need, within the device's limit), so that its invocations loop.
+  uint32_t rasterGroupRows = 0;
   vk::Buffer indices;
   vk::Buffer attributes;
   vk::Buffer material;
