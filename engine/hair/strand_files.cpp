@@ -265,14 +265,14 @@ bool hairStrandLengths(const uint8_t* data, const HairHeader& header, const Hair
   return true;
 }
 
+} // namespace
+
 std::string lowercaseExtension(const std::string& path) {
   std::string extension = std::filesystem::path(path).extension().string();
   std::transform(extension.begin(), extension.end(), extension.begin(),
                  [](unsigned char c) { return char(std::tolower(c)); });
   return extension;
 }
-
-} // namespace
 
 bool parseTfx(const uint8_t* data, size_t size, const std::string& name, StrandFile& out, std::string& error) {
   if (size < kTfxHeaderBytes)

@@ -29,7 +29,11 @@ constexpr uint64_t kMaxStrandFileVertices = uint64_t(1) << 26; // 67,108,864
 bool parseTfx(const uint8_t* data, size_t size, const std::string& name, StrandFile& out, std::string& error);
 bool parseHair(const uint8_t* data, size_t size, const std::string& name, StrandFile& out, std::string& error);
 
-// Picks the format by extension (.tfx, .hair, any case).
+// The path's extension, its dot included, in lower case ("" where it has none): files are told
+// apart by extension in any case.
+std::string lowercaseExtension(const std::string& path);
+
+// Picks the format by extension (.tfx, .hair, any case: lowercaseExtension).
 bool loadStrandFile(const std::string& path, StrandFile& out, std::string& error);
 
 // All strands must have the same vertex count (a tfx limit); w comes from inverseMasses when

@@ -3,9 +3,9 @@
 #include "cli.h"
 
 #include "hair/scene_file.h"
+#include "hair/strand_files.h"
 
 #include <algorithm>
-#include <cctype>
 #include <charconv>
 #include <cmath>
 #include <functional>
@@ -75,14 +75,6 @@ std::string parseVector(const std::string& value, glm::dvec3& out) {
     if (!error.empty()) return "component " + std::to_string(i + 1) + " " + error;
   }
   return "";
-}
-
-// Whether the path ends in .png, in any case.
-bool hasPngSuffix(const std::string& path) {
-  if (path.size() < 4) return false;
-  std::string suffix = path.substr(path.size() - 4);
-  std::transform(suffix.begin(), suffix.end(), suffix.begin(), [](unsigned char c) { return char(std::tolower(c)); });
-  return suffix == ".png";
 }
 
 // An output path; an empty one names nothing (render had run every frame and then failed, bench had
@@ -304,7 +296,7 @@ Parse parseOptions(int argc, char** argv, Options& options, std::string& message
       return Parse::Error;
     }
   // render writes a PNG whatever the name says: a name that promises another format is refused.
-  if (command == "render" && !hasPngSuffix(options.out)) {
+  if (command == "render" && hair::lowercaseExtension(options.out) != ".png") {
     message = prefix + "--out: '" + options.out + "' does not end in .png (render writes a PNG)";
     return Parse::Error;
   }
