@@ -2,6 +2,7 @@
 // bench writes the JSON it promises, and view presents frames in a real window under Xvfb.
 #include "support.h"
 
+#include "commands.h"
 #include "host.h"
 #include "sweep.h"
 
@@ -412,6 +413,20 @@ TEST(Cli, BenchWritesMedianAndP95PerPass) {
     EXPECT_GE(p95, median) << pass;
     EXPECT_EQ(json["passes"][pass]["frames"], 6) << pass;
   }
+  // The rendering's parts, each with its own median and p95 over the same frames, and in the table.
+  std::vector<std::string> names;
+  for (const auto& part : json["passes"]["rendering"]["parts"]) {
+    names.push_back(part["name"]);
+    double median = part["median_ms"], p95 = part["p95_ms"];
+    EXPECT_GT(median, 0.0) << names.back();
+    EXPECT_GE(p95, median) << names.back();
+    EXPECT_LT(median, json["passes"]["rendering"]["p95_ms"].get<double>()) << names.back();
+    EXPECT_NE(result.output.find("\n  " + names.back() + " "), std::string::npos) << result.output;
+  }
+  if (json["expansion"] == "compute")
+    EXPECT_EQ(names, (std::vector<std::string>{"raster", "head", "resolve"}));
+  else
+    EXPECT_TRUE(names.empty());
   // The GPU's diagnostics of the default scene (DFTL, lengths exact, collider resolved, at rest at first).
   const nlohmann::json& diagnostics = json["diagnostics"];
   EXPECT_LT(diagnostics["max_stretch"].get<double>(), 1e-5);
@@ -510,9 +525,19 @@ TEST(Cli, BenchSweepWritesTheStableJson) {
                             "bandwidth_fraction"})
       ASSERT_TRUE(row.contains(key)) << key;
     ++expansions[row["expansion"].get<std::string>()];
-    // The markdown's row ends with its particles per second and its bandwidth fraction.
-    char tail[64];
-    std::snprintf(tail, sizeof(tail), " | %.3g | %.1f%% |\n", row["particles_per_second"].get<double>(),
+    // The compute rasterizer's rows part its frame; the others' frame is one render pass.
+    std::vector<std::string> parts;
+    for (const auto& part : row["parts"])
+      parts.push_back(part["name"]);
+    std::vector<std::string> expected;
+    if (row["expansion"] == "compute") expected = {"raster", "head", "resolve"};
+    EXPECT_EQ(parts, expected) << row["expansion"];
+    // The markdown's row ends with its parts' medians, its particles per second and its bandwidth
+    // fraction.
+    std::string medians = app::renderingPartsText(row["parts"]);
+    char tail[160];
+    std::snprintf(tail, sizeof(tail), " | %s | %.3g | %.1f%% |\n",
+                  medians.empty() ? "one render pass" : medians.c_str(), row["particles_per_second"].get<double>(),
                   100.0 * row["bandwidth_fraction"].get<double>());
     EXPECT_NE(markdown.str().find(tail), std::string::npos) << tail << markdown.str();
   }

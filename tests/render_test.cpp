@@ -455,6 +455,53 @@ TEST(Render, TheRasterPassDrawsEverySegmentWhateverItsGroupCount) {
   }
 }
 
+// The rendering's parts (hair::renderingParts): the compute rasterizer's raster, head and resolve
+// passes, with no head pass without a head, and the geometry shader's one render pass not parted.
+// A frame's parts are the spans between its rendering's timestamps, in order, so each is positive
+// and together they are the frame's rendering time.
+TEST(Render, TheRenderingsPartsAddUpToItsFrame) {
+  struct Case {
+    hair::Expansion expansion;
+    hair::HeadShape head;
+    std::vector<std::string> parts;
+  };
+  for (const Case& c : {Case{hair::Expansion::Compute, hair::HeadShape::Sphere, {"raster", "head", "resolve"}},
+                        Case{hair::Expansion::Compute, hair::HeadShape::None, {"raster", "resolve"}},
+                        Case{hair::Expansion::Geometry, hair::HeadShape::Sphere, {}}}) {
+    hair::Scene scene = hair::defaultScene();
+    scene.width = 320;
+    scene.height = 180;
+    scene.expansion = c.expansion;
+    scene.head.shape = c.head;
+    app::App app;
+    ASSERT_TRUE(startValidated(app, scene));
+    std::string name =
+        hair::expansionName(c.expansion) + std::string(c.head == hair::HeadShape::None ? ", no head" : "");
+    EXPECT_EQ(hair::renderingParts(app.renderer), c.parts) << name;
+    app::renderOffscreen(app, 4); // the last two frames render
+    int rendered = 0;
+    for (const app::FrameTimes& times : app.times) {
+      if (times.renderingMs < 0.0) {
+        EXPECT_TRUE(times.renderingPartsMs.empty()) << name;
+        continue;
+      }
+      ++rendered;
+      ASSERT_EQ(times.renderingPartsMs.size(), c.parts.size()) << name;
+      double sum = 0.0;
+      for (double ms : times.renderingPartsMs) {
+        EXPECT_GT(ms, 0.0) << name;
+        sum += ms;
+      }
+      if (!c.parts.empty()) {
+        EXPECT_NEAR(sum, times.renderingMs, 1e-9 * times.renderingMs) << name;
+      }
+    }
+    EXPECT_EQ(rendered, 2) << name;
+    app::destroyApp(app);
+    EXPECT_EQ(vk::validationMessageCount(), 0u) << name;
+  }
+}
+
 // The ball the head hides strands behind: the largest inside the sphere's tessellation, R cos(5.625
 // degrees) times the head's scale, about the head's centre; none where the near plane cuts into the
 // head (its facets in front of the ball could be clipped away), with the eye inside it, and without

@@ -674,13 +674,30 @@ void resolveStrands(VkCommandBuffer cmd, const vk::Context& context, const Stran
 
 } // namespace
 
+std::vector<std::string> renderingParts(const StrandRenderer& renderer) {
+  if (!renderer.rasterPipeline) return {};
+  if (!hasHeadPass(renderer.target)) return {"raster", "resolve"};
+  return {"raster", "head", "resolve"};
+}
+
 void recordRender(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
-                  const Simulation& simulation, const Scene& scene, const View& view, const glm::dmat4& headToWorld) {
+                  const Simulation& simulation, const Scene& scene, const View& view, const glm::dmat4& headToWorld,
+                  const PartTimestamps& parts) {
   VkRect2D area = headArea(renderer, scene, view, headToWorld);
   DrawConstants constants = {
       drawParams(renderer, scene, view), headOccluder(renderer, scene, view, headToWorld),
       glm::uvec4(area.offset.x, area.offset.y, area.offset.x + area.extent.width, area.offset.y + area.extent.height)};
-  if (renderer.rasterPipeline) rasterizeStrands(cmd, context, renderer, constants);
+  // After a part, once all its commands are done. Each is followed by a barrier before any draw:
+  // llvmpipe takes a timestamp when it runs the draws queued with it, at its next flush (a barrier
+  // is one), so one with draws queued after it would time them too (README, `strands bench`).
+  uint32_t part = 0;
+  auto partDone = [&] {
+    if (parts.pool) vk::writeTimestamp(cmd, *parts.pool, parts.first + part++, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT);
+  };
+  if (renderer.rasterPipeline) {
+    rasterizeStrands(cmd, context, renderer, constants);
+    partDone();
+  }
   if (!hasHeadPass(renderer.target)) return resolveStrands(cmd, context, renderer, constants);
   beginTarget(cmd, renderer.target, area);
   pushDescriptors(cmd, context, renderer, simulation);
@@ -688,7 +705,10 @@ void recordRender(VkCommandBuffer cmd, const vk::Context& context, const StrandR
   if (renderer.headPipeline) drawHead(cmd, renderer, scene, view, headToWorld, stages);
   if (renderer.strandPipeline) drawStrands(cmd, renderer, constants, stages);
   vkCmdEndRendering(cmd);
-  if (renderer.rasterPipeline) return resolveStrands(cmd, context, renderer, constants);
+  if (renderer.rasterPipeline) {
+    partDone();
+    return resolveStrands(cmd, context, renderer, constants);
+  }
   // The resolved image is copied to the host or blitted to the swapchain next.
   vk::imageBarrier(cmd, renderer.target.resolved.image, VK_IMAGE_ASPECT_COLOR_BIT,
                    VK_IMAGE_LAYOUT_COLOR_ATTACHMENT_OPTIMAL, VK_IMAGE_LAYOUT_TRANSFER_SRC_OPTIMAL,

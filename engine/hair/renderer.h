@@ -14,6 +14,10 @@
 
 #include "../vk/pipeline.h"
 #include "../vk/resources.h"
+#include "../vk/timestamps.h"
+
+#include <string>
+#include <vector>
 
 namespace hair {
 
@@ -98,9 +102,24 @@ VkRect2D headArea(const StrandRenderer& renderer, const Scene& scene, const View
 glm::vec4 headOccluder(const StrandRenderer& renderer, const Scene& scene, const View& view,
                        const glm::dmat4& headToWorld);
 
-// Records one frame into the renderer's target. The head is drawn at `headToWorld`.
+// The passes of a frame's rendering that its timestamps tell apart, in order. The compute
+// rasterizer's: "raster" (the keys' and tiles' clears, the raster and chunk passes, the tile list),
+// "head" (the head's render pass, where the frame has one) and "resolve". The geometry and vertex
+// shaders draw the head and the strands in one render pass, which is not parted: none.
+std::vector<std::string> renderingParts(const StrandRenderer& renderer);
+constexpr uint32_t kMostRenderingParts = 3;
+
+// Where recordRender writes a timestamp after each of renderingParts' passes but the last: queries
+// `first` onwards of `pool`.
+struct PartTimestamps {
+  const vk::TimestampPool* pool = nullptr;
+  uint32_t first = 0;
+};
+
+// Records one frame into the renderer's target. The head is drawn at `headToWorld`. With `parts`,
+// the passes are timed apart (renderingParts).
 void recordRender(VkCommandBuffer cmd, const vk::Context& context, const StrandRenderer& renderer,
-                  const Simulation& simulation, const Scene& scene, const View& view,
-                  const glm::dmat4& headToWorld);
+                  const Simulation& simulation, const Scene& scene, const View& view, const glm::dmat4& headToWorld,
+                  const PartTimestamps& parts = {});
 
 } // namespace hair

@@ -25,7 +25,7 @@ void createFrames(App& app) {
     VkFenceCreateInfo fenceInfo = {VK_STRUCTURE_TYPE_FENCE_CREATE_INFO};
     fenceInfo.flags = VK_FENCE_CREATE_SIGNALED_BIT;
     VK_CHECK(vkCreateFence(app.context.device, &fenceInfo, nullptr, &frame.fence));
-    frame.timestamps = vk::createTimestampPool(app.context, 4);
+    frame.timestamps = vk::createTimestampPool(app.context, 4 + hair::kMostRenderingParts - 1);
     if (app.simulation.stats.buffer)
       frame.statsReadback =
           vk::createHostBuffer(app.context, app.simulation.stats.size, VK_BUFFER_USAGE_TRANSFER_DST_BIT);
@@ -64,10 +64,13 @@ double energyFloor(const hair::Scene& scene, const hair::StrandSet& set) {
 
 void collectTimes(App& app, PerFrame& frame) {
   if (!frame.pending) return;
-  std::vector<double> ms = vk::readTimestampsMs(app.context, frame.timestamps, 4);
+  uint32_t parts = frame.rendered ? uint32_t(hair::renderingParts(app.renderer).size()) : 0u;
+  std::vector<double> ms = vk::readTimestampsMs(app.context, frame.timestamps, 4 + std::max(parts, 1u) - 1);
   FrameTimes times;
   times.simulationMs = frame.simulated ? ms[1] - ms[0] : -1.0;
   times.renderingMs = frame.rendered ? ms[3] - ms[2] : -1.0;
+  for (uint32_t i = 0; i < parts; ++i) // from the rendering's start, through each part's end, to its end
+    times.renderingPartsMs.push_back((i + 1 < parts ? ms[4 + i] : ms[3]) - (i > 0 ? ms[4 + i - 1] : ms[2]));
   if (frame.simulated && frame.statsReadback.buffer) times.diagnostics = summarize(app, frame);
   app.times.push_back(times);
   frame.pending = false;
@@ -273,8 +276,8 @@ void submitFrame(App& app, PerFrame& frame, const FrameRequest& request) {
   if (request.render) {
     const hair::Camera& camera = request.camera ? *request.camera : app.scene.camera;
     glm::dmat4 head = hair::simulationTransform(app.scene, double(app.headFrames) * app.scene.solver.frameSeconds);
-    hair::recordRender(frame.render, app.context, app.renderer, app.simulation, app.scene, sceneView(app, camera),
-                       head);
+    hair::recordRender(frame.render, app.context, app.renderer, app.simulation, app.scene, sceneView(app, camera), head,
+                       {&frame.timestamps, 4});
   }
   vk::writeTimestamp(frame.render, frame.timestamps, 3, VK_PIPELINE_STAGE_2_ALL_COMMANDS_BIT);
   if (request.presentImage) recordPresentBlit(frame.render, app, request);

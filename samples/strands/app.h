@@ -1,7 +1,7 @@
 // The application that wires the Vulkan layer to the hair layer: one device, one strand set, its
 // simulation and renderer, and the frame loop. Each frame is two submissions (simulation, then
 // rendering) with their own timestamps, since lavapipe misreads a timestamp in a command buffer
-// that also renders. Two frames are in flight; each frame's timings are read after its fence.
+// that also renders (hair::recordRender says which timestamps it reads right). Two frames are in flight; each frame's timings are read after its fence.
 #pragma once
 #include "hair/assets.h"
 #include "hair/plan.h"
@@ -26,7 +26,7 @@ struct PerFrame {
   VkCommandBuffer simulate = VK_NULL_HANDLE;
   VkCommandBuffer render = VK_NULL_HANDLE;
   VkFence fence = VK_NULL_HANDLE;
-  vk::TimestampPool timestamps; // 0-1 simulation, 2-3 rendering
+  vk::TimestampPool timestamps; // 0-1 simulation, 2-3 rendering, 4 on: after its parts but the last
   vk::Buffer statsReadback;     // host copy of the per-strand stats (diagnostics on)
   bool pending = false;         // submitted, timings not read yet
   bool simulated = false;
@@ -49,6 +49,7 @@ struct FrameDiagnostics {
 struct FrameTimes {
   double simulationMs = 0.0; // negative when the frame did not simulate
   double renderingMs = 0.0;  // negative when the frame did not render
+  std::vector<double> renderingPartsMs; // of a rendered frame, one for each of hair::renderingParts
   FrameDiagnostics diagnostics;
 };
 

@@ -59,6 +59,33 @@ std::vector<double> column(const std::vector<FrameTimes>& times, double FrameTim
   return values;
 }
 
+} // namespace
+
+nlohmann::json renderingPartsJson(const App& app, const std::vector<FrameTimes>& times) {
+  nlohmann::json rows = nlohmann::json::array();
+  std::vector<std::string> names = hair::renderingParts(app.renderer);
+  for (size_t i = 0; i < names.size(); ++i) {
+    std::vector<double> ms;
+    for (const FrameTimes& time : times)
+      if (i < time.renderingPartsMs.size()) ms.push_back(time.renderingPartsMs[i]);
+    if (!ms.empty()) rows.push_back({{"name", names[i]}, {"median_ms", median(ms)}, {"p95_ms", quantile(ms, 0.95)}});
+  }
+  return rows;
+}
+
+std::string renderingPartsText(const nlohmann::json& parts) {
+  std::string text;
+  for (const auto& part : parts) {
+    char item[64];
+    std::snprintf(item, sizeof(item), "%s%s %.1f", text.empty() ? "" : ", ", part["name"].get<std::string>().c_str(),
+                  part["median_ms"].get<double>());
+    text += item;
+  }
+  return text.empty() ? text : text + " ms";
+}
+
+namespace {
+
 // The dispatches a frame's substeps take: one, unless the device's loop limit splits the frame.
 uint32_t dispatchesPerFrame(const App& app) {
   uint32_t perDispatch = std::max(app.simulation.substepsPerDispatch, 1u);
@@ -195,7 +222,9 @@ int runRender(const Options& options) {
   else
     std::printf("simulation: %.3f ms median per frame, p95 %.3f ms, over %u frames (GPU timestamps)\n",
                 median(simulation), quantile(simulation, 0.95), frames);
-  std::printf("rendering: %.3f ms for the last frame (GPU timestamps)\n", rendering.back());
+  std::string parts = renderingPartsText(renderingPartsJson(app, {app.times.back()}));
+  std::printf("rendering: %.3f ms for the last frame (%sGPU timestamps)\n", rendering.back(),
+              parts.empty() ? "" : (parts + "; ").c_str());
   std::string cut = loopLimitError(app);
   destroyApp(app);
   if (!cut.empty()) {
@@ -289,6 +318,13 @@ int runBench(const Options& options) {
     result["passes"][name] = {
         {"median_ms", median(values)}, {"p95_ms", quantile(values, 0.95)}, {"frames", values.size()}};
     std::printf("%-12s %10.3f %10.3f\n", name, median(values), quantile(values, 0.95));
+  }
+  if (result["passes"].contains("rendering")) { // each part's own median and p95, not summing to the whole's
+    nlohmann::json parts = renderingPartsJson(app, measured);
+    for (const auto& part : parts)
+      std::printf("  %-10s %10.3f %10.3f\n", part["name"].get<std::string>().c_str(), part["median_ms"].get<double>(),
+                  part["p95_ms"].get<double>());
+    result["passes"]["rendering"]["parts"] = parts;
   }
   nlohmann::json plan = hair::planToJson(app.plan);
   result["memory"] = {{"total_bytes", plan["total_bytes"]},

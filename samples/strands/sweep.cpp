@@ -112,6 +112,7 @@ Row runRow(const Options& options, hair::Scene scene, bool render, double bandwi
                      {"height", scene.height},
                      {"msaa_samples", app.plan.samples},
                      {"expansion", hair::expansionName(app.plan.expansion)},
+                     {"parts", renderingPartsJson(app, {app.times.begin() + warmup, app.times.end()})},
                      {"particles_per_second", particles / seconds},
                      {"bytes_per_second", targetBytes / seconds},
                      {"bandwidth_fraction", targetBytes / seconds / bandwidth}});
@@ -163,13 +164,15 @@ std::string markdownOf(const nlohmann::json& sweep) {
                   r["cpu_all_threads_ms"].get<double>(), r["gpu_speedup_over_1thread"].get<double>());
     md += line;
   }
-  md += "\n## Rendering\n\n| strands | width | height | MSAA | expansion | median ms | p95 ms | particles/s | "
-        "bandwidth |\n|---|---|---|---|---|---|---|---|---|\n";
+  md += "\n## Rendering\n\n| strands | width | height | MSAA | expansion | median ms | p95 ms | its passes' medians | "
+        "particles/s | bandwidth |\n|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : sweep["rendering"]) {
-    std::snprintf(line, sizeof(line), "| %d | %d | %d | %d | %s | %.3f | %.3f | %.3g | %.1f%% |\n",
+    std::string parts = renderingPartsText(r["parts"]);
+    std::snprintf(line, sizeof(line), "| %d | %d | %d | %d | %s | %.3f | %.3f | %s | %.3g | %.1f%% |\n",
                   r["strands"].get<int>(), r["width"].get<int>(), r["height"].get<int>(), r["msaa_samples"].get<int>(),
                   r["expansion"].get<std::string>().c_str(), r["median_ms"].get<double>(), r["p95_ms"].get<double>(),
-                  r["particles_per_second"].get<double>(), 100.0 * r["bandwidth_fraction"].get<double>());
+                  parts.empty() ? "one render pass" : parts.c_str(), r["particles_per_second"].get<double>(),
+                  100.0 * r["bandwidth_fraction"].get<double>());
     md += line;
   }
   return md;
