@@ -101,11 +101,12 @@ void updateTitle(GLFWwindow* window, const App& app, const ViewState& state) {
                     1e3 * d.maxPenetration, d.energy);
       break;
     }
+  std::string parts = renderingPartsText(renderingPartsJson(app, {app.times.end() - count, app.times.end()}));
   char title[384];
-  std::snprintf(title, sizeof(title), "strands - simulation %.2f ms, rendering %.2f ms (GPU) - %u strands%s%s%s",
+  std::snprintf(title, sizeof(title), "strands - simulation %.2f ms, rendering %.2f ms%s (GPU) - %u strands%s%s%s",
                 simulation.empty() ? 0.0 : median(simulation), rendering.empty() ? 0.0 : median(rendering),
-                app.assets.strands.strandCount(), diagnostics, state.paused ? " - paused" : "",
-                state.animate ? "" : " - head still");
+                parts.empty() ? "" : (" (" + parts + ")").c_str(), app.assets.strands.strandCount(), diagnostics,
+                state.paused ? " - paused" : "", state.animate ? "" : " - head still");
   glfwSetWindowTitle(window, title);
 }
 
