@@ -65,6 +65,7 @@ double energyFloor(const hair::Scene& scene, const hair::StrandSet& set) {
 void collectTimes(App& app, PerFrame& frame) {
   if (!frame.pending) return;
   uint32_t parts = frame.rendered ? uint32_t(hair::renderingParts(app.renderer).size()) : 0u;
+  // The simulation's two, the rendering's two, then one after each of its parts but the last.
   std::vector<double> ms = vk::readTimestampsMs(app.context, frame.timestamps, 4 + std::max(parts, 1u) - 1);
   FrameTimes times;
   times.simulationMs = frame.simulated ? ms[1] - ms[0] : -1.0;

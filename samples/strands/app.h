@@ -1,7 +1,8 @@
 // The application that wires the Vulkan layer to the hair layer: one device, one strand set, its
 // simulation and renderer, and the frame loop. Each frame is two submissions (simulation, then
 // rendering) with their own timestamps, since lavapipe misreads a timestamp in a command buffer
-// that also renders (hair::recordRender says which timestamps it reads right). Two frames are in flight; each frame's timings are read after its fence.
+// that also renders (hair::recordRender says which timestamps it reads right). Two frames are in
+// flight; each frame's timings are read after its fence.
 #pragma once
 #include "hair/assets.h"
 #include "hair/plan.h"
