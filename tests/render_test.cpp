@@ -424,6 +424,52 @@ TEST(Render, TheSegmentsTheHeadHidesChangeNoPixel) {
   }
 }
 
+// The sphere head's facets that face away from the eye are not drawn where the facets facing it
+// hide them: with the head wholly beyond the near plane (headWhollyBeyondNearPlane), from outside,
+// its tessellation being closed and convex. So the image is byte for byte the one with every facet
+// drawn, from the default camera and the side; and with the eye in the head, or the near plane
+// cutting into it, nothing is culled (checked: culling there too, the inside of the head vanished
+// and this test failed).
+TEST(Render, TheSphereHeadsFacetsFacingAwayChangeNoPixel) {
+  struct Camera {
+    const char* name;
+    glm::dvec3 eye, target;
+    bool culled;
+  };
+  const hair::Camera standard = hair::defaultScene().camera;
+  for (const Camera& camera : {Camera{"default", standard.eye, standard.target, true},
+                               Camera{"side", {0.16, 0.06, 0.62}, standard.target, true},
+                               Camera{"inside the head", {0.0, 0.0, 0.05}, {0.0, 0.0, -1.0}, false},
+                               Camera{"the near plane in the head", {0.0, 0.0, 0.105}, {0.0, 0.0, -1.0}, false}}) {
+    for (hair::Expansion expansion : {hair::Expansion::Compute, hair::Expansion::Geometry}) {
+      hair::Scene scene = hair::defaultScene();
+      scene.motion.kind = hair::AnimationKind::None; // the head stays where the cameras are placed for it
+      scene.camera.eye = camera.eye;
+      scene.camera.target = camera.target;
+      scene.width = 480;
+      scene.height = 270;
+      scene.expansion = expansion;
+      std::string name = std::string(camera.name) + ", " + hair::expansionName(expansion);
+      vk::Rgba8Image images[2];
+      for (int cull = 0; cull < 2; ++cull) {
+        app::App app;
+        ASSERT_TRUE(startValidated(app, scene));
+        app.renderer.cullHeadBackFaces = cull == 1;
+        glm::dmat4 head = hair::simulationTransform(scene, 0.0);
+        EXPECT_EQ(hair::headWhollyBeyondNearPlane(app.renderer, scene, app::sceneView(app, scene.camera), head),
+                  camera.culled)
+            << name;
+        images[cull] = app::renderOffscreen(app, 30);
+        app::destroyApp(app);
+        EXPECT_EQ(vk::validationMessageCount(), 0u) << name;
+      }
+      ImageDifference difference = compare(images[0], images[1]);
+      EXPECT_EQ(difference.maxLevels, 0) << name << ": mean " << difference.meanLevels << " levels";
+      EXPECT_GT(coverage(images[0]), 0.01) << name;
+    }
+  }
+}
+
 // The raster pass's workgroups take the segments interleaved (strands_raster.comp.glsl rasterBlock),
 // and its invocations loop where the groups are fewer than the segments' blocks. Every segment is
 // drawn whatever the group count, and the image does not depend on the order the segments are

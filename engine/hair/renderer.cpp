@@ -81,6 +81,10 @@ VkPipeline createHeadPipeline(const vk::Context& context, const StrandRenderer& 
   vk::GraphicsPipelineDesc desc;
   desc.vertex = vk::loadShader(context, shape == HeadShape::Mesh ? "mesh.vert" : "head.vert");
   desc.fragment = vk::loadShader(context, "head.frag");
+  // The sphere's facets, as head.vert winds them, are clockwise on the screen where they face the
+  // eye; drawHead culls the others where none of them can show (headWhollyBeyondNearPlane).
+  desc.frontFace = VK_FRONT_FACE_CLOCKWISE;
+  desc.dynamicCullMode = shape == HeadShape::Sphere;
   desc.colorFormat = kColorFormat;
   desc.depthFormat = kDepthFormat;
   desc.samples = renderer.target.samples;
@@ -433,14 +437,19 @@ VkRect2D headArea(const StrandRenderer& renderer, const Scene& scene, const View
 // otherwise, for a mesh head, which may be open, or for none.
 glm::vec4 headOccluder(const StrandRenderer& renderer, const Scene& scene, const View& view,
                        const glm::dmat4& headToWorld) {
-  if (renderer.head != HeadShape::Sphere || !renderer.headPipeline) return glm::vec4(0.0f);
-  double scale = glm::length(glm::dvec3(headToWorld[0])), sphere = scene.head.radiusMeters * scale;
-  glm::dvec3 centre(headToWorld[3]);
+  if (!headWhollyBeyondNearPlane(renderer, scene, view, headToWorld)) return glm::vec4(0.0f);
+  double sphere = scene.head.radiusMeters * glm::length(glm::dvec3(headToWorld[0]));
+  double step = std::max(glm::pi<double>() / gpu::kHeadStacks, 2.0 * glm::pi<double>() / gpu::kHeadSlices);
+  return glm::vec4(glm::vec3(headToWorld[3]), float(renderer.headOcclusion * sphere * std::cos(step)));
+}
+
+bool headWhollyBeyondNearPlane(const StrandRenderer& renderer, const Scene& scene, const View& view,
+                               const glm::dmat4& headToWorld) {
+  if (renderer.head != HeadShape::Sphere || !renderer.headPipeline) return false;
+  double sphere = scene.head.radiusMeters * glm::length(glm::dvec3(headToWorld[0])); // a similarity's scale
   glm::dmat4 clip(view.viewProjection);
   glm::dvec4 near(clip[0][2], clip[1][2], clip[2][2], clip[3][2]); // clip z >= 0 (Vulkan's depth range)
-  if (!(glm::dot(near, glm::dvec4(centre, 1.0)) > sphere * glm::length(glm::dvec3(near)))) return glm::vec4(0.0f);
-  double step = std::max(glm::pi<double>() / gpu::kHeadStacks, 2.0 * glm::pi<double>() / gpu::kHeadSlices);
-  return glm::vec4(glm::vec3(centre), float(renderer.headOcclusion * sphere * std::cos(step)));
+  return glm::dot(near, glm::dvec4(glm::dvec3(headToWorld[3]), 1.0)) > sphere * glm::length(glm::dvec3(near));
 }
 
 namespace {
@@ -455,6 +464,11 @@ void drawHead(VkCommandBuffer cmd, const StrandRenderer& renderer, const Scene& 
   vkCmdBindPipeline(cmd, VK_PIPELINE_BIND_POINT_GRAPHICS, renderer.headPipeline);
   vkCmdPushConstants(cmd, renderer.layout, stages, 0, sizeof(head), &head);
   if (renderer.head == HeadShape::Sphere) {
+    // Its tessellation is closed and convex (its vertices lie on the sphere), so seen from outside
+    // every facet that faces away lies behind one that faces the eye, unless the near plane clips
+    // that one away: those are not drawn. They were half the head's draw (README).
+    bool hidden = renderer.cullHeadBackFaces && headWhollyBeyondNearPlane(renderer, scene, view, headToWorld);
+    vkCmdSetCullMode(cmd, hidden ? VK_CULL_MODE_BACK_BIT : VK_CULL_MODE_NONE);
     vkCmdDraw(cmd, gpu::kHeadStacks * gpu::kHeadSlices * 6, 1, 0, 0);
   } else {
     vkCmdBindIndexBuffer(cmd, renderer.meshIndices.buffer, 0, VK_INDEX_TYPE_UINT32);

@@ -60,6 +60,8 @@ struct StrandRenderer {
   // For tests: the ball the strands' passes cull behind, as a share of the largest inside the sphere
   // head (renderer.cpp headOccluder): 0 culls nothing, and over 1 culls strands that show.
   double headOcclusion = 1.0;
+  // For tests: false draws the sphere head's facets that face away from the eye too (drawHead).
+  bool cullHeadBackFaces = true;
   // For tests: at most this many of the raster pass's workgroups, in multiples of kRasterInterleave
   // (0: as many as the segments need, within the device's limit), so that its invocations loop.
   uint32_t rasterGroupRows = 0;
@@ -101,6 +103,12 @@ VkRect2D headArea(const StrandRenderer& renderer, const Scene& scene, const View
 // xyz its centre, w its radius, inside the head; a radius of 0 where none may cull.
 glm::vec4 headOccluder(const StrandRenderer& renderer, const Scene& scene, const View& view,
                        const glm::dmat4& headToWorld);
+
+// Whether the sphere head lies wholly beyond the near plane, so that the eye is outside it and the
+// near plane clips none of its facets away (false for a mesh head or none): then the facets that
+// face the eye hide the others, and the ball headOccluder gives hides what lies behind it.
+bool headWhollyBeyondNearPlane(const StrandRenderer& renderer, const Scene& scene, const View& view,
+                               const glm::dmat4& headToWorld);
 
 // The passes of a frame's rendering that its timestamps tell apart, in order. The compute
 // rasterizer's: "raster" (the keys' and tiles' clears, the raster and chunk passes, the tile list),

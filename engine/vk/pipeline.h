@@ -39,7 +39,9 @@ struct GraphicsPipelineDesc {
   VkShaderModule fragment = VK_NULL_HANDLE;
   SpecConstants constants; // given to every stage
   VkPrimitiveTopology topology = VK_PRIMITIVE_TOPOLOGY_TRIANGLE_LIST;
-  VkCullModeFlags cullMode = VK_CULL_MODE_NONE;
+  // With dynamicCullMode each draw sets the cull mode (vkCmdSetCullMode); without, none is culled.
+  bool dynamicCullMode = false;
+  VkFrontFace frontFace = VK_FRONT_FACE_COUNTER_CLOCKWISE;
   VkFormat colorFormat = VK_FORMAT_R8G8B8A8_UNORM;
   VkFormat depthFormat = VK_FORMAT_D32_SFLOAT;
   VkSampleCountFlagBits samples = VK_SAMPLE_COUNT_1_BIT;
