@@ -81,10 +81,12 @@ VkPipeline createHeadPipeline(const vk::Context& context, const StrandRenderer& 
   vk::GraphicsPipelineDesc desc;
   desc.vertex = vk::loadShader(context, shape == HeadShape::Mesh ? "mesh.vert" : "head.vert");
   desc.fragment = vk::loadShader(context, "head.frag");
-  // The sphere's facets, as head.vert winds them, are clockwise on the screen where they face the
-  // eye; drawHead culls the others where none of them can show (headWhollyBeyondNearPlane).
-  desc.frontFace = VK_FRONT_FACE_CLOCKWISE;
-  desc.dynamicCullMode = shape == HeadShape::Sphere;
+  if (shape == HeadShape::Sphere) {
+    // Its facets, as head.vert winds them, are clockwise on the screen where they face the eye;
+    // drawHead culls the others where none of them can show (headWhollyBeyondNearPlane).
+    desc.frontFace = VK_FRONT_FACE_CLOCKWISE;
+    desc.dynamicCullMode = true;
+  }
   desc.colorFormat = kColorFormat;
   desc.depthFormat = kDepthFormat;
   desc.samples = renderer.target.samples;
