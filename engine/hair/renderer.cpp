@@ -429,18 +429,27 @@ VkRect2D headArea(const StrandRenderer& renderer, const Scene& scene, const View
   return {{int32_t(from.x), int32_t(from.y)}, {uint32_t(to.x - from.x), uint32_t(to.y - from.y)}};
 }
 
+namespace {
+
+// The sphere head's radius in the world: the head's transforms are similarities (a uniform scale, a
+// rotation, a translation), so any axis gives the scale.
+double worldHeadRadius(const Scene& scene, const glm::dmat4& headToWorld) {
+  return scene.head.radiusMeters * glm::length(glm::dvec3(headToWorld[0]));
+}
+
+} // namespace
+
 // For the sphere head, the largest ball about its centre inside its tessellation, whose vertices lie
 // on the sphere (headOccluder in renderer.h). A facet's
 // circumcircle spans less than the grid's larger angular step on the sphere, so its plane lies at
-// least R cos(step) from the centre. The head's transforms are similarities (a uniform scale, a
-// rotation, a translation), so any axis gives the scale. The head must lie wholly beyond the near
+// least R cos(step) from the centre (R: worldHeadRadius). The head must lie wholly beyond the near
 // plane, so that the eye is outside it and no facet in front of the ball is clipped away: a ray from
 // the eye into the ball then enters the head through a facet facing the eye. No ball (radius 0)
 // otherwise, for a mesh head, which may be open, or for none.
 glm::vec4 headOccluder(const StrandRenderer& renderer, const Scene& scene, const View& view,
                        const glm::dmat4& headToWorld) {
   if (!headWhollyBeyondNearPlane(renderer, scene, view, headToWorld)) return glm::vec4(0.0f);
-  double sphere = scene.head.radiusMeters * glm::length(glm::dvec3(headToWorld[0]));
+  double sphere = worldHeadRadius(scene, headToWorld);
   double step = std::max(glm::pi<double>() / gpu::kHeadStacks, 2.0 * glm::pi<double>() / gpu::kHeadSlices);
   return glm::vec4(glm::vec3(headToWorld[3]), float(renderer.headOcclusion * sphere * std::cos(step)));
 }
@@ -448,7 +457,7 @@ glm::vec4 headOccluder(const StrandRenderer& renderer, const Scene& scene, const
 bool headWhollyBeyondNearPlane(const StrandRenderer& renderer, const Scene& scene, const View& view,
                                const glm::dmat4& headToWorld) {
   if (renderer.head != HeadShape::Sphere || !renderer.headPipeline) return false;
-  double sphere = scene.head.radiusMeters * glm::length(glm::dvec3(headToWorld[0])); // a similarity's scale
+  double sphere = worldHeadRadius(scene, headToWorld);
   glm::dmat4 clip(view.viewProjection);
   glm::dvec4 near(clip[0][2], clip[1][2], clip[2][2], clip[3][2]); // clip z >= 0 (Vulkan's depth range)
   return glm::dot(near, glm::dvec4(glm::dvec3(headToWorld[3]), 1.0)) > sphere * glm::length(glm::dvec3(near));
